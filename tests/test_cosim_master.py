@@ -325,3 +325,27 @@ def test_gauss_seidel_order_patterns_put_unlisted_units_first():
     other = Master(loop_system(), 0.01, order=["r", "err", "a", "b"]).run(1.0).frame
     assert np.array_equal(partial["b.x"], full["b.x"]) and np.array_equal(pattern["b.x"], full["b.x"])
     assert not np.array_equal(other["b.x"], full["b.x"])
+
+
+def test_compiled_table_and_sum_match_the_python_blocks_at_every_step():
+    """Tables (linear with a jump, hold) and a weighted sum run in C; each recorded row must
+    equal the Python block's own update_outputs at that time."""
+    times = [0.0, 0.25, 0.5, 0.5, 0.8, 1.0]
+    values = [[0.0, 1.0], [2.0, -1.0], [3.0, 0.5], [-4.0, 0.5], [1.0, 2.0], [1.0, 7.0]]
+    system = System()
+    system.add(Table("linear", times, values, outputs=["a", "b"]))
+    system.add(Table("hold", times, values, outputs=["a", "b"], interpolation="hold"))
+    system.add(Sum("sum", ["x", "y"], weights=[2.0, -0.5]))
+    system.connect("linear.a", "sum.x")
+    system.connect("hold.b", "sum.y")
+    frame = Master(system, 0.01, "jacobi").run(1.2).frame
+    reference = {"linear": Table("linear", times, values, outputs=["a", "b"]),
+                 "hold": Table("hold", times, values, outputs=["a", "b"], interpolation="hold")}
+    for row in frame.to_dict("records"):
+        for table in reference.values():
+            table.update_outputs(row["time"])
+        linear_now, hold_now = reference["linear"].y, reference["hold"].y
+        np.testing.assert_allclose([row["linear.a"], row["linear.b"]], linear_now, atol=1e-12)
+        np.testing.assert_allclose([row["hold.a"], row["hold.b"]], hold_now, atol=1e-12)
+        np.testing.assert_allclose(row["sum.y"], 2.0 * linear_now[0] - 0.5 * hold_now[1], atol=1e-12)
+    assert frame.shape == (121, 6)

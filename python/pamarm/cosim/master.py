@@ -11,6 +11,7 @@ Per communication step t -> t + h:
 After each step, units with direct feedthrough are re-evaluated in dependency order so the
 signals are consistent at the communication point. A unit with step_multiple k exchanges
 data and steps every k communication steps (step k h); its outputs are held in between.
+The steps themselves run in C (pamarm.cosim.loop): FMUs are called without Python in between.
 """
 
 import fnmatch
@@ -21,6 +22,7 @@ import numpy as np
 from ..errors import InputError
 from .failures import CosimError
 from .graph import System
+from .loop import CompiledLoop
 from .recorder import Recorder, select_signals
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
@@ -114,9 +116,8 @@ class Master:
         stats = {"steps": 0, "iterations": 0, "step_size": h, "algorithm": self.algorithm,
                  "iterate": self.iterate, "units": len(elements)}
         self._current = (None, "initialize", start_time)
-        n = 0
+        loop, done = None, 0
         wall = clock.perf_counter()
-        t = start_time
         initialized = []
         try:
             for element in elements:
@@ -124,31 +125,30 @@ class Master:
                 element.initialize(start_time, stop_time)
                 initialized.append(element)
             self._initial_outputs(wiring, start_time)
-            recorder.record(t, Y)
-            multirate = any(e.step_multiple > 1 for e in elements)
-            fresh = [False] * len(elements)
-            entries = self._entries(wiring)
-            feedthrough_order = wiring.feedthrough_order
-            single_pass, propagate, record = self._single_pass, self._propagate, recorder.record
-            tick = max(1, n_steps // 200)
-            for n in range(n_steps):
-                t = start_time + n * h
-                t_next = start_time + (n + 1) * h
-                if self.iterate:
-                    stats["iterations"] += self._iterated_step(wiring, entries, order, n, t, t_next, multirate)
-                else:
-                    single_pass(entries, order, n, t, t_next, multirate, fresh, Y)
-                    if feedthrough_order:
-                        propagate(entries, feedthrough_order, n, t_next, multirate, fresh, Y)
-                if (n + 1) % every == 0 or n + 1 == n_steps:
-                    record(t_next, Y)
-                if bar is not None and (n + 1) % tick == 0:
-                    bar.update(tick)
+            recorder.record(start_time, Y)
+            self._current = (None, "setting up the compiled loop", start_time)
+            loop = CompiledLoop(wiring, order, self.algorithm == "jacobi", start_time, h, recorder,
+                                n_steps, every)
+            if self.iterate:
+                for n in range(n_steps):
+                    done = n
+                    stats["iterations"] += self._iterated_step(wiring, loop, n, start_time + n * h)
+                    if (n + 1) % every == 0 or n + 1 == n_steps:
+                        recorder.record(start_time + (n + 1) * h, Y)
+                    if bar is not None:
+                        bar.update(1)
+            else:
+                chunk = max(1, n_steps // 200) if bar is not None else n_steps
+                for first in range(0, n_steps, chunk):
+                    last = min(n_steps, first + chunk)
+                    loop.run(first, last)
+                    done = last
+                    if bar is not None:
+                        bar.update(last - first)
             stats["steps"] = n_steps
-            t = stop_time
         except Exception as error:
-            element, what, at = self._current
-            stats["steps"] = n
+            element, what, at = (loop.failed_call if loop is not None and loop.failed_call else self._current)
+            stats["steps"] = loop.steps_done if loop is not None and not self.iterate else done
             if not isinstance(error, CosimError):
                 error = CosimError(element.name if element else "master", what, at, repr(error))
             recorder.complete = False
@@ -170,17 +170,6 @@ class Master:
         return {"wall_time": wall, "simulated_time": simulated,
                 "real_time_factor": simulated / wall if wall > 0 else float("inf")}
 
-    @staticmethod
-    def _entries(wiring):
-        """Per unit: (element, push, step, update, plan, mode, sources, u, step_multiple) with
-        mode 0 = no connected inputs, 1 = all inputs from one np.take, 2 = general gather."""
-        entries = []
-        for element, plan in zip(wiring.elements, wiring.plans):
-            mode = 0 if not plan.positions.size else (1 if plan.contiguous and not plan.converts else 2)
-            entries.append((element, element.push_inputs, element.step, element.update_outputs, plan, mode,
-                            plan.sources, element.u, element.step_multiple))
-        return entries
-
     def _initial_outputs(self, wiring, t0):
         """Outputs at the start: every unit once with its connected inputs, then feedthrough."""
         elements, plans, Y = wiring.elements, wiring.plans, wiring.signals
@@ -200,82 +189,27 @@ class Master:
             self._current = (element, what, t0)
             raise
 
-    def _single_pass(self, entries, order, n, t, t_next, multirate, fresh, source):
-        """One Jacobi or Gauss-Seidel sweep over the units active at step n."""
-        h, take = self.step_size, np.take
-        jacobi = self.algorithm == "jacobi"
-        element, what = None, "push_inputs"
-        try:
-            for i in order:
-                element, push, step, update, plan, mode, sources, u, k = entries[i]
-                if not multirate or n % k == 0:
-                    what = "push_inputs"
-                    if fresh[i]:
-                        fresh[i] = False
-                    elif mode == 1:
-                        take(source, sources, out=u)
-                        push(t)
-                    elif mode == 2:
-                        plan.gather(source, u)
-                        push(t)
-                    what = "step"
-                    step(t, h * k)
-                if not jacobi and (not multirate or (n + 1) % k == 0):
-                    what = "update_outputs"
-                    update(t_next)
-            if jacobi:
-                what = "update_outputs"
-                for i in order:
-                    element, _, _, update, _, _, _, _, k = entries[i]
-                    if not multirate or (n + 1) % k == 0:
-                        update(t_next)
-        except Exception:
-            self._current = (element, what, t if what != "update_outputs" else t_next)
-            raise
-
-    def _propagate(self, entries, feedthrough_order, n, t_next, multirate, fresh, Y):
-        """Re-evaluate units with feedthrough so the signals are consistent at t_next."""
-        mark = self.algorithm == "jacobi" and fresh is not None
-        element, what = None, "push_inputs"
-        try:
-            for i in feedthrough_order:
-                element, push, _, update, plan, mode, sources, u, k = entries[i]
-                if multirate and (n + 1) % k:
-                    continue
-                what = "push_inputs"
-                if mode:
-                    plan.gather(Y, u)
-                    push(t_next)
-                what = "update_outputs"
-                update(t_next)
-                if mark:
-                    fresh[i] = True
-        except Exception:
-            self._current = (element, what, t_next)
-            raise
-
-    def _iterated_step(self, wiring, entries, order, n, t, t_next, multirate):
-        """Repeat the step from saved states until the coupled signals settle; returns the passes."""
+    def _iterated_step(self, wiring, loop, n, t):
+        """Repeat step n (from time t) from saved states until the coupled signals settle;
+        returns the passes."""
         elements, Y, coupled = wiring.elements, wiring.signals, wiring.coupled
         tokens = []
         for element in elements:
             self._current = (element, "save_state", t)
             tokens.append(element.save_state())
-        no_fresh = [False] * len(elements)
         previous = Y[coupled].copy()
         start = Y.copy()
         source = start if self.algorithm == "jacobi" else Y
         for iteration in range(1, self.max_iterations + 1):
-            self._single_pass(entries, order, n, t, t_next, multirate, no_fresh, source)
-            self._propagate(entries, wiring.feedthrough_order, n, t_next, multirate, None, Y)
+            loop.sweep(n, source)
+            loop.propagate(n)
             current = Y[coupled]
             if iteration > 1 and np.all(np.abs(current - previous) <= self.atol + self.rtol * np.abs(current)):
                 return iteration
             if iteration == self.max_iterations:
                 break
             previous = current.copy()
-            midpoint = 0.5 * (start + Y)
-            source = midpoint
+            source = 0.5 * (start + Y)
             for element, token in zip(elements, tokens):
                 self._current = (element, "restore_state", t)
                 element.restore_state(token)

@@ -245,8 +245,6 @@ class FmuSlave(Element):
             if self.fmi_type == "ModelExchange":
                 what = "event iteration after initialization"
                 self._start_model_exchange(start_time)
-            elif self.fmi_major == 2:
-                self.step = self._step_fmi2
         except CosimError:
             raise
         except Exception as error:
@@ -284,12 +282,32 @@ class FmuSlave(Element):
             self._next_event = next_time
         fmu.enterContinuousTimeMode()
 
+    def native_calls(self):
+        """(component, SetReal, GetReal, DoStep, input and output value-reference arrays) as
+        addresses for the compiled loop, or None for a Model Exchange FMU (stepped in Python)."""
+        if self._solver is not None:
+            return None
+        address = [ctypes.cast(f, ctypes.c_void_p).value for f in (self._set, self._get, self._do_step)]
+        component = getattr(self._component, "value", self._component)  # c_void_p or int
+        return (component, *address, self._vr_in, self._vr_out)
+
+    def call_failed(self, call, time, status, step_size=0.0):
+        """Raise the CosimError of a failed push_inputs / step / update_outputs call (status None:
+        an FMI 3 FMU asked to terminate)."""
+        if call == "push_inputs":
+            bad = [f"{n}={v:g}" for n, v in zip(self.inputs, self.u) if not np.isfinite(v)]
+            self._fail(f"{self._set_name}({', '.join(bad or self.inputs)})", time, status)
+        if call == "step":
+            if status is None:
+                self._fail(f"{self._step_name} (the FMU requested termination)", time)
+            self._fail(f"{self._step_name}(h={step_size:g})", time, status)
+        self._fail(f"{self._get_name}({', '.join(self.outputs)})", time, status)
+
     def push_inputs(self, time):
         if len(self.inputs):
             status = self._set(*self._set_args)
             if status > 1:
-                bad = [f"{n}={v:g}" for n, v in zip(self.inputs, self.u) if not np.isfinite(v)]
-                self._fail(f"{self._set_name}({', '.join(bad or self.inputs)})", time, status)
+                self.call_failed("push_inputs", time, status)
 
     def step(self, time, step_size):
         if self._solver is not None:
@@ -300,15 +318,9 @@ class FmuSlave(Element):
         else:
             status = self._do_step(self._component, time, step_size, True, *self._step_refs)
             if status <= 1 and self._terminate.value:
-                self._fail(f"{self._step_name} (the FMU requested termination)", time)
+                self.call_failed("step", time, None)
         if status > 1:
-            self._fail(f"{self._step_name}(h={step_size:g})", time, status)
-
-    def _step_fmi2(self, time, step_size):
-        """step() of an FMI 2 Co-Simulation FMU: one fmi2DoStep call."""
-        status = self._do_step(self._component, time, step_size, 1)
-        if status > 1:
-            self._fail(f"fmi2DoStep(h={step_size:g})", time, status)
+            self.call_failed("step", time, status, step_size)
 
     def _integrate(self, time, step_size):
         """Integrate a Model Exchange FMU over one communication step with CVode."""
@@ -338,7 +350,7 @@ class FmuSlave(Element):
         if len(self.outputs):
             status = self._get(*self._get_args)
             if status > 1:
-                self._fail(f"{self._get_name}({', '.join(self.outputs)})", time, status)
+                self.call_failed("update_outputs", time, status)
 
     def save_state(self):
         if self._saved is None:

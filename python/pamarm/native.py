@@ -1,0 +1,37 @@
+"""C source text compiled once into a shared library, cached by a hash of the text and the flags.
+
+The compiled parts outside the FMUs (the co-simulation loop, the optimizer's point derivatives)
+live in build/<part>/<name>_<hash>.so; PAMARM_BUILD moves the cache. Concurrent builders each
+compile into a temporary file and rename it into place, so they never see a partial library.
+"""
+
+import hashlib
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+
+from .errors import PamarmError
+
+BUILD_DIR = Path(os.environ.get("PAMARM_BUILD", Path(__file__).resolve().parents[2] / "build"))
+"""Root of the caches of compiled parts."""
+
+
+def shared_library(name: str, source: str, part: str, flags=("-O2",)) -> Path:
+    """Path of build/<part>/<name>_<hash>.so compiled from `source` (C text) with gcc and `flags`."""
+    digest = hashlib.sha256("\0".join([source, *flags]).encode()).hexdigest()[:16]
+    directory = BUILD_DIR / part
+    library = directory / f"{name}_{digest}.so"
+    if library.is_file():
+        return library
+    directory.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=directory) as work:
+        c_file = Path(work) / f"{name}.c"
+        c_file.write_text(source)
+        partial = Path(work) / library.name
+        command = [os.environ.get("CC", "gcc"), *flags, "-shared", "-fPIC", str(c_file), "-o", str(partial), "-lm"]
+        result = subprocess.run(command, capture_output=True, text=True)
+        if result.returncode != 0:
+            raise PamarmError(f"gcc failed on {name}: {result.stderr[-600:]}")
+        os.replace(partial, library)
+    return library

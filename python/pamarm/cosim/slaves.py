@@ -48,6 +48,35 @@ def _start(variable) -> float:
     return float(variable.start) if variable.start not in (None, "") else 0.0
 
 
+class _Extractions:
+    """One extracted copy of each FMU file per process, shared by its instances (FMI allows
+    many instances of one binary) and removed when the last instance terminates."""
+
+    def __init__(self):
+        self._copies = {}
+
+    def acquire(self, path: Path) -> str:
+        key = (str(path.resolve()), path.stat().st_mtime_ns)
+        if key not in self._copies:
+            directory = tempfile.mkdtemp(prefix=f"pamarm_{path.stem}_")
+            extract(str(path), directory)
+            self._copies[key] = [directory, 0]
+        self._copies[key][1] += 1
+        return self._copies[key][0]
+
+    def release(self, directory: str) -> None:
+        for key, entry in list(self._copies.items()):
+            if entry[0] == directory:
+                entry[1] -= 1
+                if entry[1] == 0:
+                    del self._copies[key]
+                    shutil.rmtree(directory, ignore_errors=True)
+                return
+
+
+_EXTRACTIONS = _Extractions()
+
+
 class FmuSlave(Element):
     """One FMU instance in the graph.
 
@@ -166,8 +195,7 @@ class FmuSlave(Element):
 
     def _instantiate(self):
         md = self.model_description
-        self._unzip_dir = tempfile.mkdtemp(prefix=f"pamarm_{self.name}_")
-        extract(str(self.path), self._unzip_dir)
+        self._unzip_dir = _EXTRACTIONS.acquire(self.path)
         cs = self.fmi_type == "CoSimulation"
         interface = md.coSimulation if cs else md.modelExchange
         common = dict(guid=md.guid, unzipDirectory=self._unzip_dir,
@@ -382,5 +410,5 @@ class FmuSlave(Element):
                 self._fmu = None
                 self._solver = None
         if self._unzip_dir:
-            shutil.rmtree(self._unzip_dir, ignore_errors=True)
+            _EXTRACTIONS.release(self._unzip_dir)
             self._unzip_dir = None

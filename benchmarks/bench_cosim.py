@@ -19,7 +19,7 @@ from pamarm.cosim import FmuSlave, Master, System
 
 STEPS = 20000
 H = 1e-3
-ARM_SECONDS = 2.0
+REPEATS = 3
 
 
 def raw_fmpy_per_step(path: Path) -> float:
@@ -61,15 +61,19 @@ def orchestrator_per_step(path: Path, copies: int = 1) -> float:
 
 
 def arm_real_time_factor():
-    """Real-time factor of supply + 9 valves + 9 chambers + 3-section arm at 1 ms (needs the project FMUs)."""
+    """Stats of the best of REPEATS runs of scenarios/three_section_motions.toml (first variant, its
+    8 s: fill, hold and exhaust) = supply + 9 valves + 9 chambers + 3-section arm at 1 ms."""
+    import tempfile
+
     from pamarm.cosim.runner import run_scenario
     from pamarm.scenario import load_scenario
 
     path = Path(__file__).resolve().parents[1] / "scenarios" / "three_section_motions.toml"
     scenario = load_scenario(path)
-    runs = run_scenario(scenario, "/tmp/pamarm_bench_arm", plots=False, progress=False, echo=lambda s: None,
-                        variants=[0], stop_time=ARM_SECONDS)
-    return runs[0][1].stats
+    with tempfile.TemporaryDirectory() as out:
+        runs = [run_scenario(scenario, out, plots=False, progress=False, echo=lambda s: None, variants=[0])[0][1].stats
+                for _ in range(REPEATS)]
+    return max(runs, key=lambda stats: stats["stepping_real_time_factor"])
 
 
 def pneumatics_real_time_factor():
@@ -91,7 +95,8 @@ def pneumatics_real_time_factor():
         system.connect(f"valve{i}.m_flow_chamber", f"chamber{i}.m_flow")
         system.connect(f"valve{i}.m_flow_supply", f"drawn.in{i}")
     system.connect("drawn.y", "supply.m_flow", loop_breaker=True)
-    return Master(system, H).run(1.0, progress=False).stats
+    return max((Master(system, H).run(1.0, progress=False).stats for _ in range(REPEATS)),
+               key=lambda stats: stats["stepping_real_time_factor"])
 
 
 def main():
@@ -113,16 +118,22 @@ def main():
     print(f"orchestrator, 4 FMUs: {ours4 * 1e6:.2f} us per FMU per step  ({ours4 / raw:.2f} x raw)")
     print(f"marginal cost of one more FMU: {marginal * 1e6:.2f} us per step  ({marginal / raw:.2f} x raw)")
     stats = pneumatics_real_time_factor()
-    print(f"supply + 9 valves + 9 chambers (CS), 1 ms: {stats['units']} units, {stats['real_time_factor']:.1f} x "
-          f"real time ({stats['wall_time'] / (stats['simulated_time'] / H) * 1e6:.0f} us per step)")
+    steps = stats["simulated_time"] / H
+    print(f"supply + 9 valves + 9 chambers (CS), 1 ms, valves opening: {stats['units']} units, "
+          f"{stats['stepping_real_time_factor']:.1f} x real time stepping "
+          f"({(stats['wall_time'] - stats['setup_time']) / steps * 1e6:.1f} us per step), "
+          f"{stats['real_time_factor']:.1f} x with {stats['setup_time'] * 1e3:.0f} ms setup")
     try:
         stats = arm_real_time_factor()
     except Exception as error:  # the arm FMUs may not be buildable here
         print(f"three-section arm real-time factor: not measured ({error})")
     else:
+        steps = stats["simulated_time"] / H
         print(f"three-section arm + supply + 9 valves + 9 chambers, 1 ms: {stats['units']} units, "
-              f"{stats['real_time_factor']:.2f} x real time ({stats['wall_time']:.2f} s wall "
-              f"for {stats['simulated_time']:.1f} s)")
+              f"{stats['stepping_real_time_factor']:.1f} x real time stepping "
+              f"({(stats['wall_time'] - stats['setup_time']) / steps * 1e6:.1f} us per step), "
+              f"{stats['real_time_factor']:.1f} x with {stats['setup_time'] * 1e3:.0f} ms setup "
+              f"({stats['simulated_time']:.0f} s simulated)")
     return 0
 
 

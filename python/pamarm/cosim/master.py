@@ -117,7 +117,7 @@ class Master:
                  "iterate": self.iterate, "units": len(elements)}
         self._current = (None, "initialize", start_time)
         loop, done = None, 0
-        wall = clock.perf_counter()
+        wall = stepping = clock.perf_counter()
         initialized = []
         try:
             for element in elements:
@@ -129,6 +129,7 @@ class Master:
             self._current = (None, "setting up the compiled loop", start_time)
             loop = CompiledLoop(wiring, order, self.algorithm == "jacobi", start_time, h, recorder,
                                 n_steps, every)
+            stepping = clock.perf_counter()
             if self.iterate:
                 for n in range(n_steps):
                     done = n
@@ -153,7 +154,7 @@ class Master:
                 error = CosimError(element.name if element else "master", what, at, repr(error))
             recorder.complete = False
             recorder.error = str(error)
-            stats.update(self._timing(wall, stats["steps"] * h))
+            stats.update(self._timing(wall, stepping, stats["steps"] * h))
             error.result = RunResult(recorder.frame(stats), stats, error)
             raise error
         finally:
@@ -161,14 +162,18 @@ class Master:
                 bar.close()
             for element in initialized:
                 element.terminate()
-        stats.update(self._timing(wall, stop_time - start_time))
+        stats.update(self._timing(wall, stepping, stop_time - start_time))
         return RunResult(recorder.frame(stats), stats)
 
     @staticmethod
-    def _timing(wall_start, simulated):
-        wall = clock.perf_counter() - wall_start
-        return {"wall_time": wall, "simulated_time": simulated,
-                "real_time_factor": simulated / wall if wall > 0 else float("inf")}
+    def _timing(wall_start, stepping_start, simulated):
+        """Wall time of the run and of its stepping alone (after instantiation and initialization),
+        and the real-time factors of both."""
+        end = clock.perf_counter()
+        wall, stepping = end - wall_start, end - stepping_start
+        return {"wall_time": wall, "setup_time": wall - stepping, "simulated_time": simulated,
+                "real_time_factor": simulated / wall if wall > 0 else float("inf"),
+                "stepping_real_time_factor": simulated / stepping if stepping > 0 else float("inf")}
 
     def _initial_outputs(self, wiring, t0):
         """Outputs at the start: every unit once with its connected inputs, then feedthrough."""

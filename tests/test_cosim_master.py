@@ -5,13 +5,14 @@ integrator), so every error seen here is the coupling error of the master algori
 checked against the matrix exponential of the monolithic linear system.
 """
 
+import casadi as ca
 import numpy as np
 import pandas as pd
 import pytest
 from scipy.linalg import expm
 
-from pamarm.cosim import (Constant, CosimError, GraphError, Master, Pid, Ramp, StateFeedback, Step,
-                          Sum, System, Table, read_results, summary, write_results)
+from pamarm.cosim import (Constant, CosimError, FunctionBlock, GraphError, Master, Pid, Ramp, StateFeedback,
+                          Step, Sum, System, Table, read_results, summary, write_results)
 from pamarm.cosim.element import Element
 from pamarm.errors import InputError
 
@@ -349,3 +350,22 @@ def test_compiled_table_and_sum_match_the_python_blocks_at_every_step():
         np.testing.assert_allclose([row["hold.a"], row["hold.b"]], hold_now, atol=1e-12)
         np.testing.assert_allclose(row["sum.y"], 2.0 * linear_now[0] - 0.5 * hold_now[1], atol=1e-12)
     assert frame.shape == (121, 6)
+
+
+def test_function_block_runs_its_generated_code_and_declares_feedthrough_from_sparsity():
+    """A CasADi law evaluated in C by the loop equals the Function called from Python; an
+    output that does not touch an input has no feedthrough from it."""
+    u = ca.SX.sym("u", 2)
+    law = ca.Function("law", [u], [ca.vertcat(ca.sin(u[0]) * u[1], ca.exp(-u[0]))])
+    system = System()
+    system.add(Table("source", [0.0, 1.0], [[0.0, 2.0], [1.5, -3.0]], outputs=["a", "b"]))
+    block = system.add(FunctionBlock("law", law, ["x", "y"], ["f", "g"]))
+    system.connect("source.a", "law.x")
+    system.connect("source.b", "law.y")
+    frame = Master(system, 0.05).run(1.0).frame
+    a, b = 1.5 * frame["time"], 2.0 - 5.0 * frame["time"]
+    np.testing.assert_allclose(frame["law.f"], np.sin(a) * b, atol=1e-14)
+    np.testing.assert_allclose(frame["law.g"], np.exp(-a), atol=1e-14)
+    assert block.feedthrough == [{0, 1}, {0}]
+    with pytest.raises(InputError, match="law.function"):
+        FunctionBlock("law", law, ["x"], ["f", "g"])

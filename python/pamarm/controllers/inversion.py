@@ -74,6 +74,17 @@ class PressureInversion:
                            ["x", "p_set", "v_ff"], ["u"])
 
     @cached_property
+    def command_function(self) -> ca.Function:
+        """[x; p_set] -> clipped valve commands, p_set on the controller's basis (gauge with
+        gauge=True) and no rate feedforward: command() as one Function of one vector, for a
+        co-simulation FunctionBlock."""
+        n = self.n
+        inputs = ca.SX.sym("x_p_set", 5 * n)
+        commands = self.law(inputs[:4 * n], inputs[4 * n:] + self.reference_offset, ca.DM.zeros(n))
+        return ca.Function("pressure_loop", [inputs], [ca.fmin(ca.fmax(commands, -self.limit), self.limit)],
+                           ["x_p_set"], ["u"])
+
+    @cached_property
     def valve_flow(self) -> ca.Function:
         """x -> net mass flow into each chamber (kg/s) at the state's spools and pressures."""
         plant, n = self.plant, self.n

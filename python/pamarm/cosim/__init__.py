@@ -8,12 +8,12 @@
     result.frame  # pandas DataFrame, units in result.frame.attrs["units"]
 """
 
-from .blocks import Constant, Pid, Ramp, StateFeedback, Step, Sum, Table
+from .blocks import Constant, FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
 from .failures import CosimError, GraphError
 from .graph import System
 from .master import Master, RunResult
 from .recorder import read_results, summary, write_results
 from .slaves import FmuSlave
 
-__all__ = ["Constant", "CosimError", "FmuSlave", "GraphError", "Master", "Pid", "Ramp", "RunResult",
+__all__ = ["Constant", "CosimError", "FmuSlave", "FunctionBlock", "GraphError", "Master", "Pid", "Ramp", "RunResult",
            "StateFeedback", "Step", "Sum", "System", "Table", "read_results", "summary", "write_results"]

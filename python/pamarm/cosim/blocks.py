@@ -3,10 +3,12 @@
 Sources (Constant, Step, Ramp, Table and its CSV / DataFrame forms) have no inputs.
 Controllers (Pid, StateFeedback) read measurements and write commands; their direct
 feedthrough is declared so the master can order them and detect algebraic loops.
+FunctionBlock wraps a stateless CasADi law y = f(u), run by the compiled loop in C.
 """
 
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import pandas as pd
 
@@ -223,3 +225,31 @@ class StateFeedback(Element):
 
     def update_outputs(self, time):
         self.y[:] = self.u_ref - self.gain @ (self.u - self.x_ref)
+
+
+class FunctionBlock(Element):
+    """Outputs y = f(u) of a CasADi Function of one input vector (the inputs, in order) and one
+    output vector: a stateless law (a controller's command, a conversion) that the compiled
+    loop evaluates through its generated C code, with no Python call per step.
+
+    The direct feedthrough follows the Function's sparsity (output k depends on the inputs its
+    Jacobian row touches).
+    """
+
+    def __init__(self, name: str, function: ca.Function, inputs, outputs, input_units=None, output_units=None):
+        inputs, outputs = list(inputs), list(outputs)
+        if (function.n_in(), function.n_out()) != (1, 1) \
+                or function.size_in(0) != (len(inputs), 1) or function.size_out(0) != (len(outputs), 1):
+            raise InputError(f"{name}.function", function.name(),
+                             f"a CasADi Function of one {len(inputs)}-vector to one {len(outputs)}-vector")
+        pattern = function.sparsity_jac(0, 0)
+        rows, columns = pattern.get_triplet()
+        direct = [set() for _ in outputs]
+        for row, column in zip(rows, columns):
+            direct[row].add(column)
+        super().__init__(name, inputs=inputs, outputs=outputs, input_units=input_units,
+                         output_units=output_units, feedthrough=direct)
+        self.function = function
+
+    def update_outputs(self, time):
+        self.y[:] = np.asarray(self.function(self.u)).ravel()

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..scenario import OPTIMAL_PLAYBACK, Scenario, ScenarioError, stimulus_value
-from .blocks import Constant, Pid, Ramp, StateFeedback, Step, Sum, Table
+from .blocks import Constant, FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
 from .failures import CosimError
 from .graph import System
 from .master import Master
@@ -103,8 +103,9 @@ def pressure_loop_block(name: str, options: dict, step: float):
     """Per-PAM first-order pressure loops by valve-flow inversion
     (pamarm.controllers.PressureInversion): the chamber pressures follow the set points with
     the time constant of the optimizer's set-point model. Inputs q[k], qd[k] (arm), p[k]
-    (chamber, absolute Pa), s[k] (valve spool), p_set[k] (gauge Pa); outputs u[k]."""
-    from ..controllers import ControllerBlock, PressureInversion
+    (chamber, absolute Pa), s[k] (valve spool), p_set[k] (gauge Pa); outputs u[k]. Stateless:
+    a FunctionBlock, evaluated in C by the compiled loop."""
+    from ..controllers import PressureInversion
 
     plant = _actuated_arm(name, options)
     tau = quantity(options.get("time_constant", plant.pressure_time_constant), "s",
@@ -112,8 +113,8 @@ def pressure_loop_block(name: str, options: dict, step: float):
     controller = PressureInversion(plant, step, time_constant=tau, gauge=True)
     index = range(1, plant.n + 1)
     measurements, units = _state_measurements(plant.n)
-    return ControllerBlock(name, controller, measurements, [f"p_set[{k}]" for k in index],
-                           [f"u[{k}]" for k in index], units, ["Pa"] * plant.n, ["1"] * plant.n)
+    return FunctionBlock(name, controller.command_function, measurements + [f"p_set[{k}]" for k in index],
+                         [f"u[{k}]" for k in index], units + ["Pa"] * plant.n, ["1"] * plant.n)
 
 
 def _block(stimulus, master_step):

@@ -1,62 +1,117 @@
-/* Embedded co-simulation solver for stiff models: linearly implicit Euler extrapolation
- * with adaptive order (SEULEX-like).
+/* Embedded co-simulation solver for stiff models: two methods over one Jacobian.
  *
- * One macro step of size H: the linearly implicit Euler method
- *     (I - h J) (y_{i+1} - y_i) = h f(y_i),   h = H / n_j,   J ~ df/dx,
- * is run with n_j = j + 1 substeps, j = 0, 1, ..., and the results are extrapolated
- * (Aitken-Neville, the error expands in powers of h): row j of the tableau gives order
- * j + 1, and the difference of its last two entries estimates the error (Richardson) with
- * the scale atol_i + rtol |x_i|, atol_i = rtol * nominal_i. A step stops at the first row
- * near the target row k whose estimate passes (rows k - 1, k, k + 1) and is rejected early
- * when the estimates do not fall fast enough to pass by row k + 1. The next target and step
- * size minimize the work (derivative evaluations and LU factorizations) per unit step
- * (Hairer and Wanner, Solving ODEs II, Sec. IV.9; Deuflhard 1985), with k no lower than
- * lowest_target(rtol): lower targets chose steps too short to pay off on the arm. The
- * expansion holds for any matrix J (a W-method), so J (the generated dense Jacobian
- * pamarm_jac) is kept for JACOBIAN_AGE accepted steps and renewed after a rejected step;
- * the LU factors of each row's I - h J are kept while J and the substep h do not change.
- * When J = [0 I; A B] (x = [q; q'], as in the arm) only the Schur complement
- * I - h B - h^2 A of half the size is factored. The inputs are held over a communication
- * step, which is split into equal internal steps no longer than the proposed step size
- * (equal communication steps then reuse the factors); the proposed step size and order
- * carry over between communication steps.
+ * While the inputs are held (from one communication step to the next), a variable-order,
+ * quasi-constant step multistep method: the numerical differentiation formulas (NDF,
+ * orders 1-5; Shampine and Reichelt, "The MATLAB ODE Suite", SIAM J. Sci. Comput. 18,
+ * 1997, in the form of SciPy's BDF). Its history D[0..order+2] holds modified divided
+ * differences (D[0] = x, D[j] the j-th backward difference at the step size h). A step
+ * predicts y0 = sum D[0..order] and solves y - c f(y) - y0 + psi = 0, c = h / alpha_k,
+ * psi = sum_j gamma_j D[j] / alpha_k, by a simplified Newton iteration with I - c J. The
+ * Newton test follows CVODE (Hindmarsh et al., ACM TOMS 31, 2005): a correction is accepted
+ * when its norm times the convergence rate estimate (carried from step to step) is below
+ * NEWTON_COEFFICIENT of the error test, so most steps take one derivative evaluation. The
+ * local error is error_const_k times the total correction; after order + 1 steps at one
+ * step size the order moves by at most one, to the largest step that the error estimates
+ * of orders k - 1, k, k + 1 allow. The history restarts at order 1 when the states were
+ * set from outside or after an input jump.
+ *
+ * For the communication step right after the inputs changed (a jump in x', and a fast
+ * transient of the stiff modes, that a multistep history spanning it would have to resolve
+ * with tiny steps), a one-step method: linearly implicit Euler extrapolation with adaptive
+ * order (SEULEX-like). One macro step of size H runs (I - h J)(y_{i+1} - y_i) = h f(y_i),
+ * h = H / n_j, with n_j = j + 1 substeps, j = 0, 1, ..., and extrapolates (Aitken-Neville):
+ * row j of the tableau gives order j + 1, the difference of its last two entries estimates
+ * the error (Richardson). A step stops at the first row near the target row k whose
+ * estimate passes (rows k - 1, k, k + 1) and is rejected early when the estimates do not
+ * fall fast enough; the next target and step size minimize the work per unit step (Hairer
+ * and Wanner, Solving ODEs II, Sec. IV.9; Deuflhard 1985), with k no lower than
+ * lowest_target(rtol). The LU factors of each row's I - h J are kept while J and h do not
+ * change.
+ *
+ * Both are W-methods in J (the generated dense Jacobian pamarm_jac): it is kept while the
+ * steps succeed and renewed after a failure or NDF_JACOBIAN_AGE / EXTRAPOLATION_JACOBIAN_AGE
+ * accepted steps. When J = [0 I; A B] (x = [q; q'], as in the arm) only the Schur complement
+ * I - c B - c^2 A of half the size is factored. Errors use the RMS norm with the scale
+ * atol_i + rtol |x_i|, atol_i = rtol * nominal_i. A communication step is split into equal
+ * internal steps no longer than the proposed step size, so the last one ends on the
+ * communication point; step sizes, orders and the history carry over between steps.
  */
 #include <math.h>
 #include <string.h>
 
 #include "model.h"
 
-#define ROWS 9             /* rows of the tableau: orders 1..9 */
 #define MAX_STEPS 1000000
-#define JACOBIAN_AGE 3
-#define LU_COST 0.5        /* one LU factorization and its solves, in derivative evaluations */
+#define ROWS 9                        /* extrapolation: rows of the tableau, orders 1..9 */
+#define LU_COST 0.5                   /* one LU and its solves, in derivative evaluations */
+#define EXTRAPOLATION_JACOBIAN_AGE 3
+#define MAX_ORDER 5                   /* NDF */
+#define HISTORY (MAX_ORDER + 3)       /* rows of D */
+#define NEWTON_ITERATIONS 4
+#define NEWTON_COEFFICIENT 0.1        /* Newton error allowed, as a fraction of the error test */
+#define NDF_JACOBIAN_AGE 50
+#define MAX_GROWTH 10.0
+#define KEEP_STEP 1.2                 /* NDF step-size changes below this factor are not made */
+
+/* NDF constants (Shampine and Reichelt, Table 1). */
+static const double KAPPA[MAX_ORDER + 2] = {0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0, 0.0};
 
 typedef struct {
-    double h;          /* proposed next step size; 0 = choose one */
-    double age;        /* accepted steps since J was evaluated; < 0 = J not valid */
-    double order;      /* target row of the tableau (lowest_target .. ROWS - 2); 0 = choose one */
-    double *f, *J, *W, *y, *dy, *table;
-    double lu_h[ROWS]; /* substep of the LU factors in W + j n n; 0 = not valid */
+    /* saved in FMU state snapshots (solver_save): */
+    double h;            /* extrapolation: proposed next step size; 0 = choose one */
+    double age;          /* accepted steps since J was evaluated; < 0 = J not valid */
+    double order;        /* extrapolation: target row (lowest_target .. ROWS - 2); 0 = choose */
+    double ndf_h;        /* NDF step size of the history D; 0 = no history */
+    double ndf_order;    /* NDF order 1..MAX_ORDER */
+    double equal_steps;  /* NDF steps since h or the order changed */
+    double rate;         /* NDF Newton convergence rate estimate */
+    double stepped;      /* 1 when u holds the inputs of the last step */
+    double *J, *D, *u;   /* contiguous: J (n x n), D (HISTORY x n), u (nu) */
+    /* work: */
+    double *f, *W, *y, *dy, *table, *d, *psi, *scale;
+    double lu_h[ROWS];   /* extrapolation: substep of the factors in W + j n n; 0 = not valid */
+    double lu_c;         /* NDF: c of the factors in W + ROWS n n; 0 = not valid */
+    double gamma[MAX_ORDER + 2], alpha[MAX_ORDER + 2], error_const[MAX_ORDER + 2];
     int *pivots;
-    int half;          /* m when J = [0 I; A B] (x = [q; q'], m = nx / 2), else 0 */
+    int half;            /* m when J = [0 I; A B] (x = [q; q'], m = nx / 2), else 0 */
 } Solver;
+
+#define SAVED_SCALARS 8
+
+static size_t saved_arrays(const Instance *inst)
+{
+    const size_t n = (size_t)inst->info->nx;
+    return n * (n + HISTORY) + (size_t)inst->info->nu;
+}
 
 void *solver_new(Instance *inst)
 {
     const size_t n = (size_t)inst->info->nx;
     Solver *s = inst->alloc(1, sizeof(Solver));
     if (!s) return NULL;
-    s->f = inst->alloc(n * (3 + (1 + ROWS) * n + ROWS * ROWS) + 1, sizeof(double));
-    s->pivots = inst->alloc(ROWS * n + 1, sizeof(int));
-    if (!s->f || !s->pivots) {
+    s->J = inst->alloc(saved_arrays(inst) + n * (7 + (ROWS + 1) * n + ROWS * ROWS) + 1,
+                       sizeof(double));
+    s->pivots = inst->alloc((ROWS + 1) * n + 1, sizeof(int));
+    if (!s->J || !s->pivots) {
         solver_free(inst, s);
         return NULL;
     }
+    s->D = s->J + n * n;
+    s->u = s->D + HISTORY * n;
+    s->f = s->J + saved_arrays(inst);
     s->y = s->f + n;
     s->dy = s->y + n;
-    s->J = s->dy + n;
-    s->W = s->J + n * n;
-    s->table = s->W + ROWS * n * n;
+    s->d = s->dy + n;
+    s->psi = s->d + n;
+    s->scale = s->psi + n;
+    s->W = s->scale + n;
+    s->table = s->W + (ROWS + 1) * n * n;
+    s->gamma[0] = 0.0;
+    for (int k = 1; k <= MAX_ORDER + 1; k++) s->gamma[k] = s->gamma[k - 1] + 1.0 / k;
+    for (int k = 0; k <= MAX_ORDER + 1; k++) {
+        s->alpha[k] = (1.0 - KAPPA[k]) * s->gamma[k];
+        s->error_const[k] = KAPPA[k] * s->gamma[k] + 1.0 / (k + 1);
+    }
     solver_restart(s);
     return s;
 }
@@ -64,16 +119,15 @@ void *solver_new(Instance *inst)
 void solver_free(Instance *inst, void *solver)
 {
     Solver *s = solver;
-    inst->dealloc(s->f);
+    inst->dealloc(s->J);
     inst->dealloc(s->pivots);
     inst->dealloc(s);
 }
 
-static void find_structure(const Instance *inst, Solver *s);
-
 static void forget_factors(Solver *s)
 {
     for (int j = 0; j < ROWS; j++) s->lu_h[j] = 0.0;
+    s->lu_c = 0.0;
 }
 
 void solver_restart(void *solver)
@@ -82,22 +136,29 @@ void solver_restart(void *solver)
     s->h = 0.0;
     s->age = -1.0;
     s->order = 0.0;
+    s->ndf_h = 0.0;
+    s->ndf_order = 1.0;
+    s->equal_steps = 0.0;
+    s->rate = 1.0;
+    s->stepped = 0.0;
     forget_factors(s);
 }
 
 size_t solver_state_size(const Instance *inst)
 {
-    return 3 + (size_t)(inst->info->nx * inst->info->nx);
+    return SAVED_SCALARS + saved_arrays(inst);
 }
 
 void solver_save(const Instance *inst, const void *solver, double *state)
 {
     const Solver *s = solver;
-    state[0] = s->h;
-    state[1] = s->age;
-    state[2] = s->order;
-    memcpy(state + 3, s->J, sizeof(double) * (size_t)(inst->info->nx * inst->info->nx));
+    const double scalars[SAVED_SCALARS] = {s->h, s->age, s->order, s->ndf_h, s->ndf_order,
+                                           s->equal_steps, s->rate, s->stepped};
+    memcpy(state, scalars, sizeof scalars);
+    memcpy(state + SAVED_SCALARS, s->J, sizeof(double) * saved_arrays(inst));
 }
+
+static void find_structure(const Instance *inst, Solver *s);
 
 void solver_load(const Instance *inst, void *solver, const double *state)
 {
@@ -105,7 +166,12 @@ void solver_load(const Instance *inst, void *solver, const double *state)
     s->h = state[0];
     s->age = state[1];
     s->order = state[2];
-    memcpy(s->J, state + 3, sizeof(double) * (size_t)(inst->info->nx * inst->info->nx));
+    s->ndf_h = state[3];
+    s->ndf_order = state[4];
+    s->equal_steps = state[5];
+    s->rate = state[6];
+    s->stepped = state[7];
+    memcpy(s->J, state + SAVED_SCALARS, sizeof(double) * saved_arrays(inst));
     find_structure(inst, s);
 }
 
@@ -121,11 +187,13 @@ static void find_structure(const Instance *inst, Solver *s)
     forget_factors(s);
 }
 
-/* J = df/dx at inst->x. */
-static void evaluate_jacobian(Instance *inst, Solver *s)
+/* J = df/dx at inst->x when it is not valid. */
+static void renew_jacobian(Instance *inst, Solver *s)
 {
+    if (s->age >= 0.0) return;
     model_evaluate(inst, inst->info->jac, inst->x, s->J);
     s->age = 0.0;
+    s->rate = 1.0;
     find_structure(inst, s);
 }
 
@@ -180,55 +248,58 @@ static void lu_solve(const double *A, const int *pivots, int n, double *restrict
     }
 }
 
+/* Factor I - c J into block `slot` of W: with J = [0 I; A B] only the Schur complement
+ * I - c B - c^2 A (m x m, 8x fewer operations). Returns 0 or -1 (singular). */
+static int factor(const Instance *inst, Solver *s, int slot, double c)
+{
+    const int n = inst->info->nx, m = s->half;
+    double *W = s->W + (size_t)slot * n * n;
+    if (m) {
+        for (int col = 0; col < m; col++)
+            for (int i = 0; i < m; i++)
+                W[col * m + i] = (col == i) - c * s->J[(m + col) * n + m + i]
+                                 - c * c * s->J[col * n + m + i];
+        return lu_factor(W, s->pivots + slot * n, m);
+    }
+    for (int i = 0; i < n * n; i++) W[i] = -c * s->J[i];
+    for (int i = 0; i < n; i++) W[i * n + i] += 1.0;
+    return lu_factor(W, s->pivots + slot * n, n);
+}
+
+/* Solve (I - c J) y = b in place with the factors in block `slot`: with J = [0 I; A B],
+ * S y2 = b2 + c A b1 and y1 = b1 + c y2. */
+static void solve(const Instance *inst, const Solver *s, int slot, double c, double *b)
+{
+    const int n = inst->info->nx, m = s->half;
+    const double *W = s->W + (size_t)slot * n * n;
+    if (!m) {
+        lu_solve(W, s->pivots + slot * n, n, b);
+        return;
+    }
+    for (int col = 0; col < m; col++) {
+        const double *restrict a = s->J + col * n + m;
+        const double bc = c * b[col];
+        for (int i = 0; i < m; i++) b[m + i] += a[i] * bc;
+    }
+    lu_solve(W, s->pivots + slot * n, m, b + m);
+    for (int i = 0; i < m; i++) b[i] += c * b[m + i];
+}
+
+/* ---- linearly implicit Euler extrapolation (after an input jump) ---------------------- */
+
 /* T(j, k) of the extrapolation tableau: n values each. */
 #define T(j, k) (s->table + ((j) * ROWS + (k)) * n)
 
 /* Row j of the tableau for a macro step of size h from inst->x (f = f(x) given): j + 1
  * linearly implicit Euler substeps, then the extrapolation. Returns 0, or -1 when W is
  * singular or a value is not finite. */
-/* Factor row j's matrix I - hs J into W + j n n: with J = [0 I; A B] only the Schur
- * complement I - hs B - hs^2 A (m x m, 8x fewer operations). Returns 0 or -1 (singular). */
-static int factor_row(const Instance *inst, Solver *s, int j, double hs)
-{
-    const int n = inst->info->nx, m = s->half;
-    double *W = s->W + (size_t)j * n * n;
-    if (m) {
-        for (int c = 0; c < m; c++)
-            for (int i = 0; i < m; i++)
-                W[c * m + i] = (c == i) - hs * s->J[(m + c) * n + m + i] - hs * hs * s->J[c * n + m + i];
-        return lu_factor(W, s->pivots + j * n, m);
-    }
-    for (int i = 0; i < n * n; i++) W[i] = -hs * s->J[i];
-    for (int i = 0; i < n; i++) W[i * n + i] += 1.0;
-    return lu_factor(W, s->pivots + j * n, n);
-}
-
-/* Solve (I - hs J) y = b in place with row j's factors: with J = [0 I; A B],
- * S y2 = b2 + hs A b1 and y1 = b1 + hs y2. */
-static void solve_row(const Instance *inst, const Solver *s, int j, double hs, double *b)
-{
-    const int n = inst->info->nx, m = s->half;
-    const double *W = s->W + (size_t)j * n * n;
-    if (!m) {
-        lu_solve(W, s->pivots + j * n, n, b);
-        return;
-    }
-    for (int c = 0; c < m; c++) {
-        const double *restrict a = s->J + c * n + m;
-        const double bc = hs * b[c];
-        for (int i = 0; i < m; i++) b[m + i] += a[i] * bc;
-    }
-    lu_solve(W, s->pivots + j * n, m, b + m);
-    for (int i = 0; i < m; i++) b[i] += hs * b[m + i];
-}
-
 static int tableau_row(Instance *inst, Solver *s, double h, int j)
 {
     const int n = inst->info->nx, steps = j + 1;
     const double hs = h / steps;
     if (s->lu_h[j] != hs) {
         s->lu_h[j] = 0.0;
-        if (factor_row(inst, s, j, hs)) return -1;
+        if (factor(inst, s, j, hs)) return -1;
         s->lu_h[j] = hs;
     }
     memcpy(s->y, inst->x, sizeof(double) * (size_t)n);
@@ -236,7 +307,7 @@ static int tableau_row(Instance *inst, Solver *s, double h, int j)
         if (m == 0) memcpy(s->dy, s->f, sizeof(double) * (size_t)n);
         else model_evaluate(inst, inst->info->ode, s->y, s->dy);
         for (int i = 0; i < n; i++) s->dy[i] *= hs;
-        solve_row(inst, s, j, hs, s->dy);
+        solve(inst, s, j, hs, s->dy);
         for (int i = 0; i < n; i++) s->y[i] += s->dy[i];
     }
     for (int i = 0; i < n; i++)
@@ -287,17 +358,16 @@ static int lowest_target(double rtol)
     return k < 2 ? 2 : k > 6 ? 6 : (int)k;
 }
 
-Status solver_integrate(Instance *inst, double t_end)
+/* One-step integration from t to t_end (module comment). */
+static Status extrapolation_integrate(Instance *inst, Solver *s, double t, double t_end)
 {
-    Solver *s = inst->solver;
     const int n = inst->info->nx;
-    double t = inst->time;
-    if (n == 0 || t_end <= t) return STATUS_OK;
     double h = s->h > 0.0 ? s->h : 1e-2 * (t_end - t);   /* proposed step size */
     const int lowest = lowest_target(inst->tolerance);
     int k = s->order > 0.0 ? (int)s->order : lowest;
     double hopt[ROWS], work[ROWS];
-    int fresh = 0;   /* f is evaluated at the current x */
+    int fresh = 1;   /* f is evaluated at the current x: model_update left f(x) in xdot */
+    memcpy(s->f, inst->xdot, sizeof(double) * (size_t)n);
     for (int steps = 0; t < t_end; steps++) {
         if (steps >= MAX_STEPS)
             return model_error(inst, "%s: more than %d internal steps before t=%g",
@@ -309,7 +379,8 @@ Status solver_integrate(Instance *inst, double t_end)
             model_evaluate(inst, inst->info->ode, inst->x, s->f);
             fresh = 1;
         }
-        if (s->age < 0.0 || s->age >= JACOBIAN_AGE) evaluate_jacobian(inst, s);
+        if (s->age >= EXTRAPOLATION_JACOBIAN_AGE) s->age = -1.0;
+        renew_jacobian(inst, s);
         int accepted = -1, failed = 0, top = 0;   /* top: last row with an estimate */
         for (int j = 0; j <= k + 1 && j < ROWS; j++) {
             if (tableau_row(inst, s, h_try, j)) {
@@ -369,4 +440,226 @@ Status solver_integrate(Instance *inst, double t_end)
     s->h = h;
     s->order = k;
     return STATUS_OK;
+}
+
+/* ---- numerical differentiation formulas (inputs held) ------------------------------- */
+
+/* RMS norm of v / scale. */
+static double norm(int n, const double *v, const double *scale)
+{
+    double sum = 0.0;
+    for (int i = 0; i < n; i++) {
+        const double e = v[i] / scale[i];
+        sum += e * e;
+    }
+    return sqrt(sum / n);
+}
+
+/* Rescale the differences D[0..order] from step size h to factor * h (SciPy's change_D:
+ * D <- (R U)^T D with R_ij = prod_{l <= i} (l - 1 - factor j) / l, U the same at factor 1). */
+static void rescale(const Instance *inst, Solver *s, int order, double factor)
+{
+    const int n = inst->info->nx, k = order + 1;
+    double R[MAX_ORDER + 1][MAX_ORDER + 1], U[MAX_ORDER + 1][MAX_ORDER + 1];
+    double RU[MAX_ORDER + 1][MAX_ORDER + 1], next[MAX_ORDER + 1];
+    for (int j = 0; j < k; j++) {
+        R[0][j] = U[0][j] = 1.0;
+        for (int i = 1; i < k; i++) {
+            R[i][j] = j == 0 ? 0.0 : R[i - 1][j] * (i - 1 - factor * j) / i;
+            U[i][j] = j == 0 ? 0.0 : U[i - 1][j] * (i - 1.0 - j) / i;
+        }
+    }
+    for (int i = 0; i < k; i++)
+        for (int j = 0; j < k; j++) {
+            double sum = 0.0;
+            for (int l = 0; l < k; l++) sum += R[i][l] * U[l][j];
+            RU[i][j] = sum;
+        }
+    for (int x = 0; x < n; x++) {
+        for (int j = 0; j < k; j++) {
+            double sum = 0.0;
+            for (int i = 0; i < k; i++) sum += RU[i][j] * s->D[i * n + x];
+            next[j] = sum;
+        }
+        for (int j = 0; j < k; j++) s->D[j * n + x] = next[j];
+    }
+}
+
+/* Error scale atol_i + rtol max(|x_i|, |y_i|). */
+static void set_scale(const Instance *inst, Solver *s, const double *y)
+{
+    const double rtol = inst->tolerance;
+    for (int i = 0; i < inst->info->nx; i++)
+        s->scale[i] = rtol * (inst->info->x_nominal[i] + fmax(fabs(inst->x[i]), fabs(y[i])));
+}
+
+/* A new history at inst->x: order 1, D[1] = h f(x) (inst->xdot holds f(x): model_update
+ * ran before the step), h from the size of f and of its change over a trial step (Hairer,
+ * Norsett and Wanner, Solving ODEs I, Sec. II.4). */
+static void start(Instance *inst, Solver *s, double span)
+{
+    const int n = inst->info->nx;
+    const double *f = inst->xdot;
+    set_scale(inst, s, inst->x);
+    const double d0 = norm(n, inst->x, s->scale), d1 = norm(n, f, s->scale);
+    const double h0 = fmin(span, d0 < 1e-5 || d1 < 1e-5 ? 1e-6 : 0.01 * d0 / d1);
+    for (int i = 0; i < n; i++) s->y[i] = inst->x[i] + h0 * f[i];
+    model_evaluate(inst, inst->info->ode, s->y, s->f);
+    for (int i = 0; i < n; i++) s->dy[i] = (s->f[i] - f[i]) / h0;
+    const double d2 = fmax(d1, norm(n, s->dy, s->scale));
+    const double h1 = d2 <= 1e-15 ? fmax(1e-6, 1e-3 * h0) : sqrt(0.01 / d2);
+    s->ndf_h = fmin(span, fmin(100.0 * h0, h1));
+    memset(s->D, 0, sizeof(double) * (size_t)(HISTORY * n));
+    memcpy(s->D, inst->x, sizeof(double) * (size_t)n);
+    for (int i = 0; i < n; i++) s->D[n + i] = s->ndf_h * f[i];
+    s->ndf_order = 1.0;
+    s->equal_steps = 0.0;
+}
+
+/* Simplified Newton iteration for the step: returns 1 when it converged (y, d set). */
+static int newton(Instance *inst, Solver *s, int order, double c)
+{
+    const int n = inst->info->nx;
+    const double tolerance = NEWTON_COEFFICIENT / s->error_const[order];
+    double previous = 0.0;
+    memset(s->d, 0, sizeof(double) * (size_t)n);
+    for (int k = 0; k < NEWTON_ITERATIONS; k++) {
+        model_evaluate(inst, inst->info->ode, s->y, s->f);
+        for (int i = 0; i < n; i++) {
+            if (!isfinite(s->f[i])) return 0;
+            s->dy[i] = c * s->f[i] - s->psi[i] - s->d[i];
+        }
+        solve(inst, s, ROWS, c, s->dy);
+        const double size = norm(n, s->dy, s->scale);
+        if (k > 0) {
+            const double rate = size / previous;
+            if (rate > 2.0) return 0;   /* diverging */
+            s->rate = fmax(0.3 * s->rate, rate);
+        }
+        for (int i = 0; i < n; i++) {
+            s->y[i] += s->dy[i];
+            s->d[i] += s->dy[i];
+        }
+        if (size * fmin(1.0, s->rate) <= tolerance) return 1;
+        previous = size;
+    }
+    return 0;
+}
+
+/* The multistep integration from t to t_end with the history in s (module comment). */
+static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
+{
+    const int n = inst->info->nx;
+    int order = (int)s->ndf_order;
+    for (int steps = 0; t < t_end; steps++) {
+        if (steps >= MAX_STEPS)
+            return model_error(inst, "%s: more than %d internal steps before t=%g",
+                               inst->instance_name, MAX_STEPS, t_end);
+        /* equal pieces of at most h up to t_end (h kept when it already fits) */
+        const double pieces = fmax(1.0, ceil((t_end - t) / s->ndf_h * (1.0 - 1e-9)));
+        const int last = pieces == 1.0;
+        const double landing = (t_end - t) / pieces;
+        if (landing < s->ndf_h * (1.0 - 1e-9)) {
+            rescale(inst, s, order, landing / s->ndf_h);
+            s->ndf_h = landing;
+            s->equal_steps = 0.0;
+        }
+        const double h = s->ndf_h;
+        if (h < 1e-14 * fmax(1.0, fabs(t)))
+            return model_error(inst, "%s: step size %g too small at t=%g (tolerance %g)",
+                               inst->instance_name, h, t, inst->tolerance);
+        renew_jacobian(inst, s);
+        const double c = h / s->alpha[order];
+        int singular = 0;
+        if (s->lu_c != c) {
+            s->lu_c = 0.0;
+            singular = factor(inst, s, ROWS, c);
+            if (!singular) s->lu_c = c;
+        }
+        for (int i = 0; i < n; i++) {
+            double y = 0.0, psi = 0.0;
+            for (int j = order; j >= 1; j--) {
+                y += s->D[j * n + i];
+                psi += s->gamma[j] * s->D[j * n + i];
+            }
+            s->y[i] = y + s->D[i];
+            s->psi[i] = psi / s->alpha[order];
+        }
+        set_scale(inst, s, s->y);
+        if (singular || !newton(inst, s, order, c)) {
+            if (s->age > 0.0) {
+                s->age = -1.0;   /* retry with a fresh Jacobian */
+            } else {
+                rescale(inst, s, order, 0.25);
+                s->ndf_h *= 0.25;
+                s->equal_steps = 0.0;
+            }
+            continue;
+        }
+        set_scale(inst, s, s->y);
+        const double error = s->error_const[order] * norm(n, s->d, s->scale);
+        if (error > 1.0) {
+            const double shrink = fmax(0.2, 0.9 * pow(error, -1.0 / (order + 1)));
+            rescale(inst, s, order, shrink);
+            s->ndf_h *= shrink;
+            s->equal_steps = 0.0;
+            continue;
+        }
+        /* accepted: update the differences */
+        t = last ? t_end : t + h;
+        for (int i = 0; i < n; i++) {
+            s->D[(order + 2) * n + i] = s->d[i] - s->D[(order + 1) * n + i];
+            s->D[(order + 1) * n + i] = s->d[i];
+        }
+        for (int j = order; j >= 0; j--)
+            for (int i = 0; i < n; i++) s->D[j * n + i] += s->D[(j + 1) * n + i];
+        memcpy(inst->x, s->D, sizeof(double) * (size_t)n);
+        s->age += 1.0;
+        if (s->age >= NDF_JACOBIAN_AGE) s->age = -1.0;
+        s->equal_steps += 1.0;
+        if (s->equal_steps < order + 1) continue;
+        /* order and step size for the next steps */
+        const double low = order > 1 ? s->error_const[order - 1] * norm(n, s->D + order * n, s->scale)
+                                     : HUGE_VAL;
+        const double high = order < MAX_ORDER
+                          ? s->error_const[order + 1] * norm(n, s->D + (order + 2) * n, s->scale)
+                          : HUGE_VAL;
+        double growth[3];
+        growth[0] = low == HUGE_VAL ? 0.0 : pow(fmax(low, 1e-10), -1.0 / order);
+        growth[1] = pow(fmax(error, 1e-10), -1.0 / (order + 1));
+        growth[2] = high == HUGE_VAL ? 0.0 : pow(fmax(high, 1e-10), -1.0 / (order + 2));
+        int best = 1;
+        for (int i = 0; i < 3; i++)
+            if (growth[i] > growth[best]) best = i;
+        const double grow = fmin(MAX_GROWTH, 0.9 * growth[best]);
+        if (best == 1 && grow < KEEP_STEP) continue;
+        order += best - 1;
+        s->ndf_order = order;
+        rescale(inst, s, order, grow);
+        s->ndf_h *= grow;
+        s->equal_steps = 0.0;
+    }
+    s->ndf_order = order;
+    return STATUS_OK;
+}
+
+Status solver_integrate(Instance *inst, double t_end)
+{
+    Solver *s = inst->solver;
+    const int n = inst->info->nx;
+    const size_t nu = sizeof(double) * (size_t)inst->info->nu;
+    const double t = inst->time;
+    if (n == 0 || t_end <= t) return STATUS_OK;
+    Status status;
+    if (s->stepped != 0.0 && memcmp(s->u, inst->u, nu)) {
+        status = extrapolation_integrate(inst, s, t, t_end);
+        s->ndf_h = 0.0;   /* the history starts again after the jump */
+    } else {
+        if (s->ndf_h <= 0.0 || memcmp(s->D, inst->x, sizeof(double) * (size_t)n))
+            start(inst, s, t_end - t);
+        status = ndf_integrate(inst, s, t, t_end);
+    }
+    memcpy(s->u, inst->u, nu);
+    s->stepped = 1.0;
+    return status;
 }

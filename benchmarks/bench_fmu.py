@@ -4,7 +4,8 @@ Three ways to run the same model: the FMU through fmpy's raw ctypes calls, the C
 (the FMU's doStep called from a C loop, and the generated model function alone), and the
 model as a CasADi Function called from Python. Prints a table, the real-time factor of
 the arm's default scenario (2 s of simulated time, communication step 10 ms) and of a run
-with 1 ms communication steps and pressures changing every step.
+with 1 ms communication steps and pressures changing every step, and the C doStep of the
+pneumatic FMUs at 1 ms with inputs held and changing.
 Run: .venv/bin/python benchmarks/bench_fmu.py
 """
 
@@ -49,10 +50,13 @@ int main(int argc, char **argv)
         int n = (int)(stop / h + 0.5);
         double t0 = now();
         for (int k = 0; k < n; k++) {
-            /* changing inputs: every input but the last (the arm's payload) swings 1 bar at 0.5 Hz */
-            for (int j = 0; varying && j < info->nu - 1; j++) {
+            /* changing inputs at 0.5 Hz: varying 1 swings every input but the last (the arm's
+             * payload) by 1 bar, varying 2 every input by 5 percent of its start value */
+            for (int j = 0; varying && j < info->nu - (varying == 1); j++) {
                 fmi2ValueReference vr = VR_U(info) + (unsigned)j;
-                double v = info->u_start[j] + 1e5 * sin(3.141592653589793 * k * h + j);
+                double swing = sin(3.141592653589793 * k * h + j);
+                double v = varying == 1 ? info->u_start[j] + 1e5 * swing
+                         : info->u_start[j] * (1.0 + 0.05 * swing) + (info->u_start[j] == 0.0) * 0.05 * swing;
                 fmi2SetReal(c, &vr, 1, &v);
             }
             if (fmi2DoStep(c, k * h, h, fmi2True) != fmi2OK) return 1;
@@ -103,9 +107,10 @@ def c_loop(path: Path) -> Path:
     return _LOOPS[path]
 
 
-def c_floor(path: Path, step: float, stop: float, varying: bool = False) -> dict:
-    """Microseconds per doStep from C (inputs held, or changing every step when varying)
-    and per generated-model evaluation."""
+def c_floor(path: Path, step: float, stop: float, varying: int = 0) -> dict:
+    """Microseconds per doStep from C (inputs held, or changing every step: varying 1 the
+    arm's pressures by 1 bar, varying 2 every input by 5 %) and per generated-model
+    evaluation."""
     output = subprocess.run([str(c_loop(path)), str(step), str(stop), "3", str(int(varying))],
                             check=True, capture_output=True, text=True).stdout
     return json.loads(output)
@@ -174,13 +179,19 @@ def main():
           f"{stop / (raw * 1e-6 * n):.0f}x real time through fmpy raw calls, "
           f"{stop / (floor['do_step'] * 1e-6 * n):.0f}x from C")
     path = build_fmu("arm", 2)
-    changing = c_floor(path, 1e-3, 3.0, varying=True)["do_step"]
+    changing = c_floor(path, 1e-3, 3.0, varying=1)["do_step"]
     print(f"arm, 1 ms communication steps, pressures changing every step (3 s): "
           f"{changing:.1f} us per doStep from C, {1e-3 / (changing * 1e-6):.0f}x real time")
     for loose in (1e-4, 1e-3):
         raw = fmpy_raw(path, step, stop, tolerance=loose)
         print(f"  with solver_tolerance {loose:g}: {raw:.0f} us per doStep, "
               f"{stop / (raw * 1e-6 * n):.0f}x real time")
+    print("pneumatic FMUs, 1 ms communication steps (3 s), C doStep:")
+    for name in ("proportional_valve", "pam_chamber", "regulated_supply"):
+        path = build_fmu(name, 2)
+        held = c_floor(path, 1e-3, 3.0)["do_step"]
+        changing = c_floor(path, 1e-3, 3.0, varying=2)["do_step"]
+        print(f"  {name:20s} inputs held {held:.2f} us, inputs changing every step {changing:.2f} us")
 
 
 if __name__ == "__main__":

@@ -108,7 +108,7 @@ void model_reset(Instance *inst)
     inst->stop_time_defined = 0;
     inst->tolerance = info->default_tolerance;
     inst->mode = MODE_INSTANTIATED;
-    inst->dirty = 1;
+    inst->dirty = STALE_ALL;
     solver_restart(inst->solver);
 }
 
@@ -134,29 +134,40 @@ void model_forward(Instance *inst, const double *x, const double *seed, double *
     info->fwd(inst->arg, inst->res, inst->iw, inst->w, 0);
 }
 
-Status model_update(Instance *inst)
+Status model_update_parts(Instance *inst, int parts)
 {
     const ModelInfo *info = inst->info;
-    if (!inst->dirty) return STATUS_OK;
-    if (info->nc) {
+    const int stale = inst->dirty & parts;
+    if ((stale & STALE_CHECKS) && info->nc) {
         model_evaluate(inst, info->chk, inst->x, inst->c);
         for (int i = 0; i < info->nc; i++)
             if (!(inst->c[i] >= 0.0))
                 return model_error(inst, "%s: %s (check value %g at t=%g)", inst->instance_name,
                                    info->check_messages[i], inst->c[i], inst->time);
     }
-    if (info->nx) model_evaluate(inst, info->ode, inst->x, inst->xdot);
-    if (info->ny) model_evaluate(inst, info->out, inst->x, inst->y);
-    for (int i = 0; i < info->nx; i++)
-        if (!isfinite(inst->xdot[i]))
-            return model_error(inst, "%s: derivative of %s is not finite at t=%g",
-                               inst->instance_name, info->x_names[i], inst->time);
-    for (int i = 0; i < info->ny; i++)
-        if (!isfinite(inst->y[i]))
-            return model_error(inst, "%s: output %s is not finite at t=%g",
-                               inst->instance_name, info->y_names[i], inst->time);
-    inst->dirty = 0;
+    inst->dirty &= ~(stale & STALE_CHECKS);
+    if ((stale & STALE_DERIVATIVES) && info->nx) {
+        model_evaluate(inst, info->ode, inst->x, inst->xdot);
+        for (int i = 0; i < info->nx; i++)
+            if (!isfinite(inst->xdot[i]))
+                return model_error(inst, "%s: derivative of %s is not finite at t=%g",
+                                   inst->instance_name, info->x_names[i], inst->time);
+    }
+    inst->dirty &= ~(stale & STALE_DERIVATIVES);
+    if ((stale & STALE_OUTPUTS) && info->ny) {
+        model_evaluate(inst, info->out, inst->x, inst->y);
+        for (int i = 0; i < info->ny; i++)
+            if (!isfinite(inst->y[i]))
+                return model_error(inst, "%s: output %s is not finite at t=%g",
+                                   inst->instance_name, info->y_names[i], inst->time);
+    }
+    inst->dirty &= ~(stale & STALE_OUTPUTS);
     return STATUS_OK;
+}
+
+Status model_update(Instance *inst)
+{
+    return model_update_parts(inst, STALE_ALL);
 }
 
 static Status check_range(Instance *inst, const char *name, double value, double min, double max)
@@ -204,7 +215,7 @@ Status model_set_float64(Instance *inst, unsigned vr, double value)
         return model_error(inst, "%s: value reference %u is not a settable Float64 variable",
                            inst->instance_name, vr);
     }
-    inst->dirty = 1;
+    inst->dirty = STALE_ALL;
     return STATUS_OK;
 }
 
@@ -237,7 +248,7 @@ Status model_set_states(Instance *inst, const double *x, size_t n)
             return model_error(inst, "%s: state %s=%g is not finite", inst->instance_name,
                                inst->info->x_names[i], x[i]);
     memcpy(inst->x, x, sizeof(double) * n);
-    inst->dirty = 1;
+    inst->dirty = STALE_ALL;
     return STATUS_OK;
 }
 
@@ -354,13 +365,13 @@ Status model_do_step(Instance *inst, double t, double h)
     if (inst->stop_time_defined && t + h > inst->stop_time + 1e3 * eps)
         return model_error(inst, "%s: step to %g goes past the stop time %g",
                            inst->instance_name, t + h, inst->stop_time);
-    Status status = model_update(inst);
+    Status status = model_update_parts(inst, STALE_CHECKS);
     if (status) return status;
     status = solver_integrate(inst, t + h);
     if (status) return status;
     inst->time = t + h;
-    inst->dirty = 1;
-    return model_update(inst);
+    inst->dirty = STALE_ALL;
+    return model_update_parts(inst, STALE_CHECKS | STALE_OUTPUTS);
 }
 
 Snapshot *model_snapshot_new(Instance *inst)
@@ -410,7 +421,7 @@ void model_snapshot_restore(Instance *inst, const Snapshot *s)
     memcpy(inst->x, s->values, sizeof(double) * (size_t)info->nx);
     memcpy(inst->u, s->values + info->nx, sizeof(double) * (size_t)info->nu);
     memcpy(inst->p, s->values + info->nx + info->nu, sizeof(double) * (size_t)info->np);
-    inst->dirty = 1;
+    inst->dirty = STALE_ALL;
 }
 
 /* Serialized form: magic, the counts and the mode, then the scalars, the values and the

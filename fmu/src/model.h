@@ -53,6 +53,9 @@ typedef enum { INTERFACE_ME, INTERFACE_CS } Interface;
 
 typedef struct Instance Instance;
 
+/* What model_update recomputes: checks c, outputs y, derivatives x' (Instance.dirty). */
+enum { STALE_CHECKS = 1, STALE_OUTPUTS = 2, STALE_DERIVATIVES = 4, STALE_ALL = 7 };
+
 typedef void (*LogFunction)(Instance *inst, Status status, const char *category, const char *message);
 
 /* The state that getFMUState/setFMUState save and restore (also the serialized form). */
@@ -77,7 +80,7 @@ struct Instance {
     int stop_time_defined;
     double *x, *u, *p, *xdot, *y, *c;
     double *seed, *sens;          /* [dx; du] and [dx'; dy] of a forward derivative */
-    int dirty;                    /* xdot, y, c must be recomputed */
+    int dirty;                    /* STALE_* bits: what must be recomputed */
     const double **arg;
     double **res;
     int *iw;
@@ -106,8 +109,12 @@ Status model_get_float64(Instance *inst, unsigned vr, double *value);
 void model_evaluate(Instance *inst, ModelFunction function, const double *x, double *result);
 /* Forward derivative [dx'; dy] = d[x'; y]/d[x; u] [dx; du] at the states x. */
 void model_forward(Instance *inst, const double *x, const double *seed, double *sensitivity);
-/* Recompute x', y and the checks when inputs changed; error if a check fails. */
+/* Recompute x', y and the checks when inputs or states changed; error if a check fails
+ * or a value is not finite. */
 Status model_update(Instance *inst);
+/* The same for the parts in `parts` (STALE_* bits) only: doStep checks its inputs and
+ * leaves x' to the solver, which needs it only when it starts a new history. */
+Status model_update_parts(Instance *inst, int parts);
 Status model_set_states(Instance *inst, const double *x, size_t n);
 Status model_get_states(Instance *inst, double *x, size_t n);
 Status model_get_derivatives(Instance *inst, double *dx, size_t n);

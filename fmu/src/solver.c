@@ -366,7 +366,7 @@ static Status extrapolation_integrate(Instance *inst, Solver *s, double t, doubl
     const int lowest = lowest_target(inst->tolerance);
     int k = s->order > 0.0 ? (int)s->order : lowest;
     double hopt[ROWS], work[ROWS];
-    int fresh = 1;   /* f is evaluated at the current x: model_update left f(x) in xdot */
+    int fresh = 1;   /* f is evaluated at the current x: solver_integrate left f(x) in xdot */
     memcpy(s->f, inst->xdot, sizeof(double) * (size_t)n);
     for (int steps = 0; t < t_end; steps++) {
         if (steps >= MAX_STEPS)
@@ -493,9 +493,9 @@ static void set_scale(const Instance *inst, Solver *s, const double *y)
         s->scale[i] = rtol * (inst->info->x_nominal[i] + fmax(fabs(inst->x[i]), fabs(y[i])));
 }
 
-/* A new history at inst->x: order 1, D[1] = h f(x) (inst->xdot holds f(x): model_update
- * ran before the step), h from the size of f and of its change over a trial step (Hairer,
- * Norsett and Wanner, Solving ODEs I, Sec. II.4). */
+/* A new history at inst->x: order 1, D[1] = h f(x) (inst->xdot holds f(x)), h from the
+ * size of f and of its change over a trial step (Hairer, Norsett and Wanner, Solving ODEs I,
+ * Sec. II.4). */
 static void start(Instance *inst, Solver *s, double span)
 {
     const int n = inst->info->nx;
@@ -650,13 +650,16 @@ Status solver_integrate(Instance *inst, double t_end)
     const size_t nu = sizeof(double) * (size_t)inst->info->nu;
     const double t = inst->time;
     if (n == 0 || t_end <= t) return STATUS_OK;
-    Status status;
-    if (s->stepped != 0.0 && memcmp(s->u, inst->u, nu)) {
+    const int jump = s->stepped != 0.0 && memcmp(s->u, inst->u, nu);
+    const int history = !jump && s->ndf_h > 0.0 && !memcmp(s->D, inst->x, sizeof(double) * (size_t)n);
+    /* both the extrapolation and a new history start from x' = f(x) */
+    Status status = history ? STATUS_OK : model_update_parts(inst, STALE_DERIVATIVES);
+    if (status) return status;
+    if (jump) {
         status = extrapolation_integrate(inst, s, t, t_end);
         s->ndf_h = 0.0;   /* the history starts again after the jump */
     } else {
-        if (s->ndf_h <= 0.0 || memcmp(s->D, inst->x, sizeof(double) * (size_t)n))
-            start(inst, s, t_end - t);
+        if (!history) start(inst, s, t_end - t);
         status = ndf_integrate(inst, s, t, t_end);
     }
     memcpy(s->u, inst->u, nu);

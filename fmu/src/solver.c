@@ -455,42 +455,42 @@ static double norm(int n, const double *v, const double *scale)
     return sqrt(sum / n);
 }
 
-/* Rescale the differences D[0..order] from step size h to factor * h (SciPy's change_D:
- * D <- (R U)^T D with R_ij = prod_{l <= i} (l - 1 - factor j) / l, U the same at factor 1). */
+/* Rescale the differences D[1..order] from step size h to factor * h (SciPy's change_D:
+ * D <- (R U)^T D with R_ij = prod_{l <= i} (l - 1 - factor j) / l, U the same at factor 1;
+ * D[0] = x does not change). s->table is free scratch while the NDF runs. */
 static void rescale(const Instance *inst, Solver *s, int order, double factor)
 {
-    const int n = inst->info->nx, k = order + 1;
+    const int n = inst->info->nx;
     double R[MAX_ORDER + 1][MAX_ORDER + 1], U[MAX_ORDER + 1][MAX_ORDER + 1];
-    double RU[MAX_ORDER + 1][MAX_ORDER + 1], next[MAX_ORDER + 1];
-    for (int j = 0; j < k; j++) {
+    for (int j = 1; j <= order; j++) {
         R[0][j] = U[0][j] = 1.0;
-        for (int i = 1; i < k; i++) {
-            R[i][j] = j == 0 ? 0.0 : R[i - 1][j] * (i - 1 - factor * j) / i;
-            U[i][j] = j == 0 ? 0.0 : U[i - 1][j] * (i - 1.0 - j) / i;
+        for (int i = 1; i <= order; i++) {
+            R[i][j] = R[i - 1][j] * (i - 1 - factor * j) / i;
+            U[i][j] = U[i - 1][j] * (i - 1.0 - j) / i;
         }
     }
-    for (int i = 0; i < k; i++)
-        for (int j = 0; j < k; j++) {
-            double sum = 0.0;
-            for (int l = 0; l < k; l++) sum += R[i][l] * U[l][j];
-            RU[i][j] = sum;
+    double *next = s->table;
+    memset(next, 0, sizeof(double) * (size_t)(order * n));
+    for (int j = 1; j <= order; j++) {
+        double *restrict row = next + (j - 1) * n;
+        for (int i = 1; i <= order; i++) {
+            double ru = 0.0;   /* (R U)_ij; R_i0 = 0 for i >= 1, U_0j sums with R_i0 */
+            for (int l = 1; l <= order; l++) ru += R[i][l] * U[l][j];
+            const double *restrict d = s->D + i * n;
+            for (int x = 0; x < n; x++) row[x] += ru * d[x];
         }
-    for (int x = 0; x < n; x++) {
-        for (int j = 0; j < k; j++) {
-            double sum = 0.0;
-            for (int i = 0; i < k; i++) sum += RU[i][j] * s->D[i * n + x];
-            next[j] = sum;
-        }
-        for (int j = 0; j < k; j++) s->D[j * n + x] = next[j];
     }
+    memcpy(s->D + n, next, sizeof(double) * (size_t)(order * n));
 }
 
 /* Error scale atol_i + rtol max(|x_i|, |y_i|). */
 static void set_scale(const Instance *inst, Solver *s, const double *y)
 {
     const double rtol = inst->tolerance;
-    for (int i = 0; i < inst->info->nx; i++)
-        s->scale[i] = rtol * (inst->info->x_nominal[i] + fmax(fabs(inst->x[i]), fabs(y[i])));
+    for (int i = 0; i < inst->info->nx; i++) {
+        const double a = fabs(inst->x[i]), b = fabs(y[i]);
+        s->scale[i] = rtol * (inst->info->x_nominal[i] + (a > b ? a : b));
+    }
 }
 
 /* A new history at inst->x: order 1, D[1] = h f(x) (inst->xdot holds f(x)), h from the
@@ -550,6 +550,7 @@ static int newton(Instance *inst, Solver *s, int order, double c)
 static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
 {
     const int n = inst->info->nx;
+    const double span = t_end - t;
     int order = (int)s->ndf_order;
     for (int steps = 0; t < t_end; steps++) {
         if (steps >= MAX_STEPS)
@@ -633,10 +634,13 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
             if (growth[i] > growth[best]) best = i;
         const double grow = fmin(MAX_GROWTH, 0.9 * growth[best]);
         if (best == 1 && grow < KEEP_STEP) continue;
+        /* steps of span / k fit every communication step of this length without a change */
+        const double h_new = span / ceil(span / (grow * h) * (1.0 - 1e-9));
+        if (best == 1 && h_new == h) continue;
         order += best - 1;
         s->ndf_order = order;
-        rescale(inst, s, order, grow);
-        s->ndf_h *= grow;
+        if (h_new != h) rescale(inst, s, order, h_new / h);
+        s->ndf_h = h_new;
         s->equal_steps = 0.0;
     }
     s->ndf_order = order;

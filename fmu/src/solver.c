@@ -44,7 +44,7 @@
 #define MAX_STEPS 1000000
 #define ROWS 9                        /* extrapolation: rows of the tableau, orders 1..9 */
 #define LU_COST 0.5                   /* one LU and its solves, in derivative evaluations */
-#define EXTRAPOLATION_JACOBIAN_AGE 3
+#define EXTRAPOLATION_JACOBIAN_AGE 10
 #define MAX_ORDER 5                   /* NDF */
 #define HISTORY (MAX_ORDER + 3)       /* rows of D */
 #define NEWTON_ITERATIONS 4

@@ -121,6 +121,13 @@ void model_evaluate(Instance *inst, ModelFunction function, const double *x, dou
     function(inst->arg, inst->res, inst->iw, inst->w, 0);
 }
 
+void model_evaluate_at(Instance *inst, ModelFunction function, const double *x, const double *a,
+                       double *result)
+{
+    inst->arg[3] = a;
+    model_evaluate(inst, function, x, result);
+}
+
 void model_forward(Instance *inst, const double *x, const double *seed, double *sensitivity)
 {
     const ModelInfo *info = inst->info;

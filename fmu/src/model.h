@@ -33,6 +33,9 @@ typedef struct {
     ModelFunction fwd;            /* (x, u, p, dx, du) -> (dx', dy): forward derivative */
     ModelFunction chk;            /* (x, u, p) -> c (nc)                              */
     ModelFunction jac;            /* (x, u, p) -> dx'/dx (nx x nx, column-major)      */
+    /* mechanical models x = [q; v], x' = [v; a] (m = nx / 2), else NULL: */
+    ModelFunction res;            /* (x, u, p, a) -> r (m), r = 0 at the a of ode     */
+    ModelFunction rjac;           /* (x, u, p, a) -> [dr/dx dr/da] (m x (nx + m))     */
     int sz_arg, sz_res, sz_iw, sz_w;  /* work sizes covering every function above */
 } ModelInfo;
 
@@ -107,6 +110,9 @@ Status model_set_float64(Instance *inst, unsigned vr, double value);
 Status model_get_float64(Instance *inst, unsigned vr, double *value);
 /* Evaluate a generated function at the states x and the instance's inputs and parameters. */
 void model_evaluate(Instance *inst, ModelFunction function, const double *x, double *result);
+/* A function of (x, u, p, a) (res, rjac) at the states x and the accelerations a. */
+void model_evaluate_at(Instance *inst, ModelFunction function, const double *x, const double *a,
+                       double *result);
 /* Forward derivative [dx'; dy] = d[x'; y]/d[x; u] [dx; du] at the states x. */
 void model_forward(Instance *inst, const double *x, const double *seed, double *sensitivity);
 /* Recompute x', y and the checks when inputs or states changed; error if a check fails

@@ -66,7 +66,10 @@ typedef struct {
     double equal_steps;  /* NDF steps since h or the order changed */
     double rate;         /* NDF Newton convergence rate estimate */
     double stepped;      /* 1 when u holds the inputs of the last step */
-    double *J, *D, *u;   /* contiguous: J (n x n), D (HISTORY x n), u (nu) */
+    double r_age;        /* NDF steps since R was evaluated; < 0 = R not valid */
+    double *J, *D, *u;   /* contiguous: J (n x n), D (HISTORY x n), u (nu), then R, a: */
+    double *R;           /* [dr/dx dr/da] (m x (n + m)) of a model with a residual r */
+    double *a;           /* the accelerations R was (is to be) evaluated at (m) */
     /* work: */
     double *f, *W, *y, *dy, *table, *d, *psi, *scale;
     double lu_h[ROWS];   /* extrapolation: substep of the factors in W + j n n; 0 = not valid */
@@ -76,12 +79,18 @@ typedef struct {
     int half;            /* m when J = [0 I; A B] (x = [q; q'], m = nx / 2), else 0 */
 } Solver;
 
-#define SAVED_SCALARS 8
+#define SAVED_SCALARS 9
+
+/* m = nx / 2 when the model has a residual r(x, u, p, a) (x = [q; v], x' = [v; a]), else 0. */
+static size_t implicit_half(const Instance *inst)
+{
+    return inst->info->res ? (size_t)inst->info->nx / 2 : 0;
+}
 
 static size_t saved_arrays(const Instance *inst)
 {
-    const size_t n = (size_t)inst->info->nx;
-    return n * (n + HISTORY) + (size_t)inst->info->nu;
+    const size_t n = (size_t)inst->info->nx, m = implicit_half(inst);
+    return n * (n + HISTORY) + (size_t)inst->info->nu + m * (n + m + 1);
 }
 
 void *solver_new(Instance *inst)
@@ -98,6 +107,8 @@ void *solver_new(Instance *inst)
     }
     s->D = s->J + n * n;
     s->u = s->D + HISTORY * n;
+    s->R = s->u + inst->info->nu;
+    s->a = s->R + implicit_half(inst) * (n + implicit_half(inst));
     s->f = s->J + saved_arrays(inst);
     s->y = s->f + n;
     s->dy = s->y + n;
@@ -141,6 +152,7 @@ void solver_restart(void *solver)
     s->equal_steps = 0.0;
     s->rate = 1.0;
     s->stepped = 0.0;
+    s->r_age = -1.0;
     forget_factors(s);
 }
 
@@ -153,7 +165,7 @@ void solver_save(const Instance *inst, const void *solver, double *state)
 {
     const Solver *s = solver;
     const double scalars[SAVED_SCALARS] = {s->h, s->age, s->order, s->ndf_h, s->ndf_order,
-                                           s->equal_steps, s->rate, s->stepped};
+                                           s->equal_steps, s->rate, s->stepped, s->r_age};
     memcpy(state, scalars, sizeof scalars);
     memcpy(state + SAVED_SCALARS, s->J, sizeof(double) * saved_arrays(inst));
 }
@@ -171,6 +183,7 @@ void solver_load(const Instance *inst, void *solver, const double *state)
     s->equal_steps = state[5];
     s->rate = state[6];
     s->stepped = state[7];
+    s->r_age = state[8];
     memcpy(s->J, state + SAVED_SCALARS, sizeof(double) * saved_arrays(inst));
     find_structure(inst, s);
 }
@@ -514,6 +527,78 @@ static void start(Instance *inst, Solver *s, double span)
     for (int i = 0; i < n; i++) s->D[n + i] = s->ndf_h * f[i];
     s->ndf_order = 1.0;
     s->equal_steps = 0.0;
+    memcpy(s->a, f + n / 2, sizeof(double) * implicit_half(inst));
+}
+
+/* Newton correction dy for y = y0 + d from x' = f(y): (I - c J) dy = c f(y) - psi - d.
+ * Returns 0 when f is not finite. */
+static int explicit_correction(Instance *inst, Solver *s, double c)
+{
+    const int n = inst->info->nx;
+    model_evaluate(inst, inst->info->ode, s->y, s->f);
+    for (int i = 0; i < n; i++) {
+        if (!isfinite(s->f[i])) return 0;
+        s->dy[i] = c * s->f[i] - s->psi[i] - s->d[i];
+    }
+    solve(inst, s, ROWS, c, s->dy);
+    return 1;
+}
+
+/* The same from the residual, y = [q; v]: with e = d_q + psi_q - c v (the q rows of the
+ * NDF equation) and r = r(y, a), a = (d_v + psi_v) / c (the v rows multiplied by M),
+ * (M + c R_v + c^2 R_q) dv = c (R_q e - r), dq = c dv - e, R = dr/dx at the last renewal.
+ * Returns 0 when r is not finite. */
+static int implicit_correction(Instance *inst, Solver *s, double c)
+{
+    const int n = inst->info->nx, m = n / 2;
+    double *e = s->dy, *dv = s->dy + m, *r = s->f, *a = s->f + m;
+    for (int i = 0; i < m; i++) {
+        e[i] = s->d[i] + s->psi[i] - c * s->y[m + i];
+        a[i] = (s->d[m + i] + s->psi[m + i]) / c;
+    }
+    model_evaluate_at(inst, inst->info->res, s->y, a, r);
+    for (int i = 0; i < m; i++) {
+        if (!isfinite(r[i])) return 0;
+        dv[i] = -r[i];
+    }
+    for (int col = 0; col < m; col++) {
+        const double *restrict rq = s->R + col * m;
+        const double ec = e[col];
+        for (int i = 0; i < m; i++) dv[i] += rq[i] * ec;
+    }
+    for (int i = 0; i < m; i++) dv[i] *= c;
+    lu_solve(s->W + (size_t)ROWS * n * n, s->pivots + ROWS * n, m, dv);
+    for (int i = 0; i < m; i++) e[i] = c * dv[i] - e[i];
+    return 1;
+}
+
+/* Factor the NDF iteration matrix for c into block ROWS of W: I - c J, or with a residual
+ * M + c R_v + c^2 R_q. Returns 0 or -1 (singular). */
+static int factor_ndf(const Instance *inst, Solver *s, double c)
+{
+    const int n = inst->info->nx, m = n / 2;
+    if (!inst->info->res) return factor(inst, s, ROWS, c);
+    double *W = s->W + (size_t)ROWS * n * n;
+    for (int col = 0; col < m; col++)
+        for (int i = 0; i < m; i++)
+            W[col * m + i] = s->R[(n + col) * m + i] + c * s->R[(m + col) * m + i]
+                             + c * c * s->R[col * m + i];
+    return lu_factor(W, s->pivots + ROWS * n, m);
+}
+
+/* The NDF's iteration matrix data at the history's x when not valid: J (pamarm_jac), or R
+ * (pamarm_rjac at the accelerations s->a) for a model with a residual. */
+static void renew_ndf_jacobian(Instance *inst, Solver *s)
+{
+    if (!inst->info->res) {
+        renew_jacobian(inst, s);
+        return;
+    }
+    if (s->r_age >= 0.0) return;
+    model_evaluate_at(inst, inst->info->rjac, s->D, s->a, s->R);
+    s->r_age = 0.0;
+    s->rate = 1.0;
+    s->lu_c = 0.0;
 }
 
 /* Simplified Newton iteration for the step: returns 1 when it converged (y, d set). */
@@ -524,12 +609,8 @@ static int newton(Instance *inst, Solver *s, int order, double c)
     double previous = 0.0;
     memset(s->d, 0, sizeof(double) * (size_t)n);
     for (int k = 0; k < NEWTON_ITERATIONS; k++) {
-        model_evaluate(inst, inst->info->ode, s->y, s->f);
-        for (int i = 0; i < n; i++) {
-            if (!isfinite(s->f[i])) return 0;
-            s->dy[i] = c * s->f[i] - s->psi[i] - s->d[i];
-        }
-        solve(inst, s, ROWS, c, s->dy);
+        if (!(inst->info->res ? implicit_correction(inst, s, c) : explicit_correction(inst, s, c)))
+            return 0;
         const double size = norm(n, s->dy, s->scale);
         if (k > 0) {
             const double rate = size / previous;
@@ -569,12 +650,13 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
         if (h < 1e-14 * fmax(1.0, fabs(t)))
             return model_error(inst, "%s: step size %g too small at t=%g (tolerance %g)",
                                inst->instance_name, h, t, inst->tolerance);
-        renew_jacobian(inst, s);
+        renew_ndf_jacobian(inst, s);
+        double *age = inst->info->res ? &s->r_age : &s->age;   /* of J or R */
         const double c = h / s->alpha[order];
         int singular = 0;
         if (s->lu_c != c) {
             s->lu_c = 0.0;
-            singular = factor(inst, s, ROWS, c);
+            singular = factor_ndf(inst, s, c);
             if (!singular) s->lu_c = c;
         }
         for (int i = 0; i < n; i++) {
@@ -588,8 +670,8 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
         }
         set_scale(inst, s, s->y);
         if (singular || !newton(inst, s, order, c)) {
-            if (s->age > 0.0) {
-                s->age = -1.0;   /* retry with a fresh Jacobian */
+            if (*age > 0.0) {
+                *age = -1.0;   /* retry with a fresh Jacobian */
             } else {
                 rescale(inst, s, order, 0.25);
                 s->ndf_h *= 0.25;
@@ -615,8 +697,10 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
         for (int j = order; j >= 0; j--)
             for (int i = 0; i < n; i++) s->D[j * n + i] += s->D[(j + 1) * n + i];
         memcpy(inst->x, s->D, sizeof(double) * (size_t)n);
-        s->age += 1.0;
-        if (s->age >= NDF_JACOBIAN_AGE) s->age = -1.0;
+        for (int i = 0; i < (int)implicit_half(inst); i++)   /* where R is renewed next */
+            s->a[i] = (s->d[n / 2 + i] + s->psi[n / 2 + i]) / c;
+        *age += 1.0;
+        if (*age >= NDF_JACOBIAN_AGE) *age = -1.0;
         s->equal_steps += 1.0;
         if (s->equal_steps < order + 1) continue;
         /* order and step size for the next steps */

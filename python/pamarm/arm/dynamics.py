@@ -279,12 +279,9 @@ class ArmModel:
         return ca.Function("coriolis", [self._q, self._qd],
                            [0.5 * (mass_rate + a - a.T)], ["q", "qd"], ["C"])
 
-    @cached_property
-    def inertial_forces(self) -> ca.Function:
-        """M(q) a + C(q, qd) qd as sum m J^T p'' (+ Jw^T (I w' + w x I w)), without forming
-        M or C: the left side of Seed Eq. 6.24 for an implicit (acceleration as unknown)
-        formulation, about three times fewer operations than d/dt(dT/dqd) - dT/dq."""
-        a = ca.SX.sym("a", self.n_q)
+    def _inertial_forces_expr(self, a):
+        """M(q, payload) a + C(q, qd) qd as sum m J^T p'' (+ Jw^T (I w' + w x I w)), without
+        forming M or C (the left side of Seed Eq. 6.24)."""
         positions = ca.vertcat(*[position for _, position in self._mass_points])
         masses = ca.vertcat(*[ca.repmat(mass, 3, 1) for mass, _ in self._mass_points])
         accelerations = ca.jtimes(self._velocity(positions), self._q, self._qd) \
@@ -294,8 +291,30 @@ class ArmModel:
             omega_rate = ca.jtimes(omega, self._q, self._qd) + ca.jtimes(omega, self._qd, a)
             torque = inertia * omega_rate + ca.cross(omega, inertia * omega)
             forces = forces + ca.mtimes(ca.jacobian(omega, self._qd).T, torque)
+        return forces
+
+    @cached_property
+    def inertial_forces(self) -> ca.Function:
+        """M(q) a + C(q, qd) qd without forming M or C: the left side of Seed Eq. 6.24 for an
+        implicit (acceleration as unknown) formulation, about three times fewer operations
+        than d/dt(dT/dqd) - dT/dq."""
+        a = ca.SX.sym("a", self.n_q)
         return ca.Function("inertial_forces", [self._q, self._qd, a],
-                           [self._at_description_payload(forces)], ["q", "qd", "a"], ["Mqdd_Cqd"])
+                           [self._at_description_payload(self._inertial_forces_expr(a))],
+                           ["q", "qd", "a"], ["Mqdd_Cqd"])
+
+    @cached_property
+    def residual(self) -> ca.Function:
+        """r(x, u, a) = M a + C qd + G + F(L, P) + D qd, zero where a = q'' of ode (Seed Eq.
+        6.24 in implicit form), x = [q; qd], u = [P_gauge; payload_mass]; dr/da = M(q). About
+        0.7 times the operations of ode (no M, no solve): implicit integrators use it."""
+        pressure = ca.SX.sym("P_gauge", self.n_q)
+        a = ca.SX.sym("a", self.n_q)
+        value = self._inertial_forces_expr(a) + ca.gradient(self._potential_expr, self._q) \
+            + self._pam_force_expr(pressure) + ca.DM(self.damping) * self._qd
+        return ca.Function("arm_residual", [ca.vertcat(self._q, self._qd),
+                                            ca.vertcat(pressure, self._payload), a],
+                           [value], ["x", "u", "a"], ["r"], {"cse": True})
 
     @cached_property
     def potential(self) -> ca.Function:

@@ -36,6 +36,7 @@ def arm_component(n_sections: int = 3, damping: float = DEFAULT_DAMPING,
     x = ca.SX.sym("x", 2 * n_q)
     u = ca.SX.sym("u", n_q + 1)
     p = ca.SX.sym("p", 1)
+    acceleration = ca.SX.sym("a", n_q)
     q, qd = x[:n_q], x[n_q:]
     gauge = ca.vertcat(u[:n_q] - p[0], u[n_q])
     pams = [model.pams[k // 3] for k in range(n_q)]
@@ -87,6 +88,8 @@ def arm_component(n_sections: int = 3, damping: float = DEFAULT_DAMPING,
         states=(pam_variables("q", "m", "length change", display="mm")
                 + pam_variables("qd", "m/s", "length change rate", display="mm/s")),
         derivatives=ca.Function(f"{name}_ode", [x, u, p], [model.ode(x, gauge)]),
+        residual=ca.Function(f"{name}_residual", [x, u, p, acceleration],
+                             [model.residual(x, gauge, acceleration)]),
         outputs_fn=ca.Function(f"{name}_outputs", [x, u, p], [outputs]),
         checks=checks,
         documentation=__doc__,

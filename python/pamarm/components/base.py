@@ -69,6 +69,9 @@ class Component:
     checks lists (message, Function (x, u, p) -> scalar) whose value must be >= 0; the
     FMU refuses inputs that violate one with an error status and the message.
     A component without states has states = [] and derivatives with an empty output.
+    residual (optional, mechanical models x = [q; v] with x' = [v; a]): Function
+    (x, u, p, a) -> r, zero at the a of derivatives, dr/da invertible (the mass matrix);
+    the FMU's implicit solver iterates on it instead of derivatives.
     """
 
     name: str
@@ -83,6 +86,7 @@ class Component:
     documentation: str = ""
     default_experiment: tuple = (0.0, 1.0, 1e-3)
     """(start time, stop time, communication step size) of the default scenario."""
+    residual: ca.Function | None = None
 
     def __post_init__(self):
         names = [v.name for v in self.all_variables()]
@@ -103,6 +107,12 @@ class Component:
         for message, function in self.checks:
             if function.n_in() != 3 or function.numel_out(0) != 1:
                 raise InputError(f"{self.name}.checks", message, "a scalar Function (x, u, p)")
+        if self.residual is not None:
+            half = len(self.states) // 2
+            got = tuple(self.residual.numel_in(i) for i in range(self.residual.n_in()))
+            if len(self.states) % 2 or got != sizes + (half,) or self.residual.numel_out(0) != half:
+                raise InputError(f"{self.name}.residual", self.residual.name(),
+                                 f"a Function (x, u, p, a) of sizes {sizes + (half,)} -> {half} values")
 
     @property
     def n_x(self) -> int:

@@ -3,7 +3,8 @@
 Generated per component: pamarm_ode (x, u, p) -> x', pamarm_out -> y, pamarm_chk -> checks,
 pamarm_fwd (x, u, p, dx, du) -> (dx', dy), the forward derivative that serves the FMI
 directional derivatives, and pamarm_jac (x, u, p) -> dx'/dx (dense, column-major), the
-co-simulation solver's Jacobian in one call (about 4x cheaper than nx forward sweeps).
+co-simulation solver's Jacobian in one call (about 4x cheaper than nx forward sweeps);
+for mechanical components with a residual also pamarm_res and pamarm_rjac (its Jacobian).
 Everything else is the shared C layer.
 """
 
@@ -22,14 +23,21 @@ UNIT_SCALES = {"1": 1.0, "m": 1e-2, "m/s": 1e-1, "Pa": 1e5, "kg": 1e-2, "m3": 1e
 """Nominal magnitudes of states with a zero start value, by unit (absolute tolerance scale)."""
 
 
-CODE_FILES = {"model_code.c": ["pamarm_ode", "pamarm_out", "pamarm_chk", "pamarm_fwd"],
-              "model_jac.c": ["pamarm_jac"]}
-"""Generated C files and their functions: the Jacobian apart, so that its size does not
-push the derivative code to -O1 (pamarm.fmu.build.BIG_SOURCE)."""
+CODE_FILES = {"model_code.c": ["pamarm_ode", "pamarm_out", "pamarm_chk", "pamarm_fwd",
+                               "pamarm_res"],
+              "model_jac.c": ["pamarm_jac", "pamarm_rjac"]}
+"""Generated C files and their functions (pamarm_res, pamarm_rjac only for components with
+a residual): the Jacobians apart, so that their size does not push the derivative code to
+-O1 (pamarm.fmu.build.BIG_SOURCE)."""
+
+OPTIONAL_FUNCTIONS = ("pamarm_res", "pamarm_rjac")
+"""ModelInfo entries that are NULL when the component has no residual."""
 
 
 def model_functions(component: Component) -> dict:
-    """The five generated Functions of a component, by their C name."""
+    """The generated Functions of a component, by their C name: five, and with a residual
+    r(x, u, p, a) (mechanical models) also pamarm_res -> r and pamarm_rjac -> [dr/dx dr/da]
+    (m x (nx + m), dense, column-major) for the implicit solver."""
     symbol = ca.SX
     try:
         component.derivatives(ca.SX.sym("x", component.n_x), ca.SX.sym("u", component.n_u),
@@ -50,7 +58,7 @@ def model_functions(component: Component) -> dict:
     # common subexpressions merged: the arm's outputs take 1317 operations instead of 1955,
     # its Jacobian 86491 instead of 93643
     options = {"cse": True} if symbol is ca.SX else {}
-    return {
+    functions = {
         "pamarm_ode": ca.Function("pamarm_ode", [x, u, p], [ca.densify(xdot)], options),
         "pamarm_out": ca.Function("pamarm_out", [x, u, p], [ca.densify(y)], options),
         "pamarm_chk": ca.Function("pamarm_chk", [x, u, p], [ca.densify(checks)], options),
@@ -60,6 +68,13 @@ def model_functions(component: Component) -> dict:
         "pamarm_jac": ca.Function("pamarm_jac", [x, u, p], [ca.densify(ca.jacobian(xdot, x))],
                                   options),
     }
+    if component.residual is not None:
+        a = symbol.sym("a", component.n_x // 2)
+        r = ca.vec(component.residual(x, u, p, a))
+        functions["pamarm_res"] = ca.Function("pamarm_res", [x, u, p, a], [ca.densify(r)], options)
+        functions["pamarm_rjac"] = ca.Function(
+            "pamarm_rjac", [x, u, p, a], [ca.densify(ca.jacobian(r, ca.vertcat(x, a)))], options)
+    return functions
 
 
 def dependencies(component: Component):
@@ -114,7 +129,8 @@ def write_model_sources(component: Component, token: str, tolerance: float, dire
             generator = ca.CodeGenerator(file, {"casadi_int": "int", "with_header": False,
                                                 "with_export": False})
             for name in names:
-                generator.add(functions[name])
+                if name in functions:
+                    generator.add(functions[name])
             code = Path(generator.generate(scratch + "/")).read_text()
         (directory / file).write_text(code)
     sizes = [max(getattr(f, m)() for f in functions.values())
@@ -148,6 +164,7 @@ const ModelInfo pamarm_model_info = {{
     x_names, u_names, y_names, p_names, check_messages,
     {_c_double(tolerance)},
     pamarm_ode, pamarm_out, pamarm_fwd, pamarm_chk, pamarm_jac,
+    {", ".join(n if n in functions else "NULL" for n in OPTIONAL_FUNCTIONS)},
     {sizes[0]}, {sizes[1]}, {sizes[2]}, {sizes[3]}
 }};
 """)

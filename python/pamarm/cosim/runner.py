@@ -21,8 +21,9 @@ from .unitconv import quantity, to_si
 
 
 def fmu_paths(scenario: Scenario) -> dict:
-    """unit name -> .fmu path; registry components are built by pamarm.fmu.build_fmu (cached)."""
-    paths = {}
+    """unit name -> .fmu path; registry components are built by pamarm.fmu.build_fmu (cached),
+    each distinct (component, FMI version, build keywords) once."""
+    paths, built = {}, {}
     for component in scenario.components:
         if component.fmu:
             paths[component.name] = Path(component.fmu)
@@ -33,7 +34,10 @@ def fmu_paths(scenario: Scenario) -> dict:
             raise ScenarioError(scenario.path, f"components.{component.name}.component", component.component,
                                 "an FMU file: the FMU builder pamarm.fmu.build_fmu is not installed") from None
         keywords = {k: to_si(v, f"components.{component.name}.build.{k}") for k, v in component.build.items()}
-        paths[component.name] = Path(build_fmu(component.component, fmi_version=component.fmi_version, **keywords))
+        key = (component.component, component.fmi_version, repr(sorted(keywords.items())))
+        if key not in built:
+            built[key] = Path(build_fmu(component.component, fmi_version=component.fmi_version, **keywords))
+        paths[component.name] = built[key]
     return paths
 
 

@@ -21,7 +21,7 @@ from fmpy import read_model_description
 
 from pamarm.components import create_component
 from pamarm.fmu import build_fmu
-from pamarm.fmu.build import BIG_SOURCE
+from pamarm.fmu.build import BIG_SOURCE, VECTORIZE
 from pamarm.fmu.check import OpenFmu
 
 C_LOOP = r"""
@@ -89,7 +89,8 @@ _LOOPS: dict = {}
 
 def c_loop(path: Path) -> Path:
     """The C loop linked with the FMU's sources, compiled as the FMU build does (-O1 for
-    generated files above BIG_SOURCE); compiled once per FMU."""
+    generated files above BIG_SOURCE, VECTORIZE for the hand-written layer); compiled once
+    per FMU."""
     if path not in _LOOPS:
         folder = SCRATCH / f"loop{len(_LOOPS)}"
         with zipfile.ZipFile(path) as archive:
@@ -99,9 +100,10 @@ def c_loop(path: Path) -> Path:
         objects = []
         for source in [folder / "loop.c", *sorted(sources.glob("*.c"))]:
             level = "-O1" if source.stat().st_size > BIG_SOURCE else "-O2"
+            layer = [] if source.name.startswith("model_") else VECTORIZE   # not generated
             objects.append(source.with_suffix(".o"))
-            subprocess.run(["gcc", level, "-std=gnu11", "-I", str(sources), "-c", str(source),
-                            "-o", str(objects[-1])], check=True)
+            subprocess.run(["gcc", level, *layer, "-std=gnu11", "-I", str(sources), "-c",
+                            str(source), "-o", str(objects[-1])], check=True)
         _LOOPS[path] = folder / "loop"
         subprocess.run(["gcc", *map(str, objects), "-o", str(_LOOPS[path]), "-lm"], check=True)
     return _LOOPS[path]

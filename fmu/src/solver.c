@@ -551,7 +551,7 @@ static int explicit_correction(Instance *inst, Solver *s, double c)
 static int implicit_correction(Instance *inst, Solver *s, double c)
 {
     const int n = inst->info->nx, m = n / 2;
-    double *e = s->dy, *dv = s->dy + m, *r = s->f, *a = s->f + m;
+    double *restrict e = s->dy, *restrict dv = s->dy + m, *restrict r = s->f, *restrict a = s->f + m;
     for (int i = 0; i < m; i++) {
         e[i] = s->d[i] + s->psi[i] - c * s->y[m + i];
         a[i] = (s->d[m + i] + s->psi[m + i]) / c;
@@ -659,14 +659,17 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
             singular = factor_ndf(inst, s, c);
             if (!singular) s->lu_c = c;
         }
-        for (int i = 0; i < n; i++) {
-            double y = 0.0, psi = 0.0;
-            for (int j = order; j >= 1; j--) {
-                y += s->D[j * n + i];
-                psi += s->gamma[j] * s->D[j * n + i];
+        /* prediction y0 = sum D[0..order], psi = sum gamma_j D[j] / alpha_k */
+        double *restrict y = s->y, *restrict psi = s->psi;
+        memcpy(y, s->D, sizeof(double) * (size_t)n);
+        memset(psi, 0, sizeof(double) * (size_t)n);
+        for (int j = 1; j <= order; j++) {
+            const double *restrict row = s->D + j * n;
+            const double weight = s->gamma[j] / s->alpha[order];
+            for (int i = 0; i < n; i++) {
+                y[i] += row[i];
+                psi[i] += weight * row[i];
             }
-            s->y[i] = y + s->D[i];
-            s->psi[i] = psi / s->alpha[order];
         }
         set_scale(inst, s, s->y);
         if (singular || !newton(inst, s, order, c)) {
@@ -694,8 +697,11 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
             s->D[(order + 2) * n + i] = s->d[i] - s->D[(order + 1) * n + i];
             s->D[(order + 1) * n + i] = s->d[i];
         }
-        for (int j = order; j >= 0; j--)
-            for (int i = 0; i < n; i++) s->D[j * n + i] += s->D[(j + 1) * n + i];
+        for (int j = order; j >= 0; j--) {
+            double *restrict row = s->D + j * n;
+            const double *restrict next = row + n;
+            for (int i = 0; i < n; i++) row[i] += next[i];
+        }
         memcpy(inst->x, s->D, sizeof(double) * (size_t)n);
         for (int i = 0; i < (int)implicit_half(inst); i++)   /* where R is renewed next */
             s->a[i] = (s->d[n / 2 + i] + s->psi[n / 2 + i]) / c;

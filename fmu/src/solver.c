@@ -6,14 +6,19 @@
  * 1997, in the form of SciPy's BDF). Its history D[0..order+2] holds modified divided
  * differences (D[0] = x, D[j] the j-th backward difference at the step size h). A step
  * predicts y0 = sum D[0..order] and solves y - c f(y) - y0 + psi = 0, c = h / alpha_k,
- * psi = sum_j gamma_j D[j] / alpha_k, by a simplified Newton iteration with I - c J. The
- * Newton test follows CVODE (Hindmarsh et al., ACM TOMS 31, 2005): a correction is accepted
- * when its norm times the convergence rate estimate (carried from step to step) is below
- * NEWTON_COEFFICIENT of the error test, so most steps take one derivative evaluation. The
- * local error is error_const_k times the total correction; after order + 1 steps at one
- * step size the order moves by at most one, to the largest step that the error estimates
- * of orders k - 1, k, k + 1 allow. The history restarts at order 1 when the states were
- * set from outside or after an input jump.
+ * psi = sum_j gamma_j D[j] / alpha_k, by a simplified Newton iteration with I - c J; for
+ * a mechanical model with a residual r(x, u, p, a) (x = [q; v], x' = [v; a], r = 0 at
+ * the model's accelerations, dr/da = M) the v rows are multiplied by M and the iteration
+ * solves (M + c R_v + c^2 R_q) dv = c (R_q e - r) with R = dr/dx (implicit_correction):
+ * r needs neither M nor its factorization, so it is cheaper than f. The Newton test
+ * follows CVODE (Hindmarsh et al., ACM TOMS 31, 2005): a correction is accepted when its
+ * norm times the convergence rate estimate (carried from step to step) is below
+ * NEWTON_COEFFICIENT of the error test, so most steps take one evaluation. The local
+ * error is error_const_k times the total correction; after order + 1 steps at one step
+ * size the order moves by at most one, to the largest step that the error estimates of
+ * orders k - 1, k, k + 1 allow, rounded down to span / k for a communication step span
+ * (so the next communication steps of the same length need no change). The history
+ * restarts at order 1 when the states were set from outside or after an input jump.
  *
  * For the communication step right after the inputs changed (a jump in x', and a fast
  * transient of the stiff modes, that a multistep history spanning it would have to resolve
@@ -28,13 +33,14 @@
  * lowest_target(rtol). The LU factors of each row's I - h J are kept while J and h do not
  * change.
  *
- * Both are W-methods in J (the generated dense Jacobian pamarm_jac): it is kept while the
- * steps succeed and renewed after a failure or NDF_JACOBIAN_AGE / EXTRAPOLATION_JACOBIAN_AGE
- * accepted steps. When J = [0 I; A B] (x = [q; q'], as in the arm) only the Schur complement
- * I - c B - c^2 A of half the size is factored. Errors use the RMS norm with the scale
- * atol_i + rtol |x_i|, atol_i = rtol * nominal_i. A communication step is split into equal
- * internal steps no longer than the proposed step size, so the last one ends on the
- * communication point; step sizes, orders and the history carry over between steps.
+ * Both are W-methods in their Jacobian (the generated dense pamarm_jac, or pamarm_rjac for
+ * R): it is kept while the steps succeed and renewed after a failure or NDF_JACOBIAN_AGE /
+ * EXTRAPOLATION_JACOBIAN_AGE accepted steps. When J = [0 I; A B] (x = [q; q'], as in the
+ * arm) only the Schur complement I - c B - c^2 A of half the size is factored. Errors use
+ * the RMS norm with the scale atol_i + rtol |x_i|, atol_i = rtol * nominal_i. A
+ * communication step is split into equal internal steps no longer than the proposed step
+ * size, so the last one ends on the communication point; step sizes, orders and the
+ * history carry over between steps.
  */
 #include <math.h>
 #include <string.h>
@@ -49,7 +55,7 @@
 #define HISTORY (MAX_ORDER + 3)       /* rows of D */
 #define NEWTON_ITERATIONS 4
 #define NEWTON_COEFFICIENT 0.1        /* Newton error allowed, as a fraction of the error test */
-#define NDF_JACOBIAN_AGE 50
+#define NDF_JACOBIAN_AGE 25
 #define MAX_GROWTH 10.0
 #define KEEP_STEP 1.2                 /* NDF step-size changes below this factor are not made */
 

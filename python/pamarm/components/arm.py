@@ -21,6 +21,11 @@ from .base import Component, Variable, register
 DEFAULT_PRESSURES = (150e3, 50e3, 50e3)
 """Gauge start pressures of the three PAMs of every section (Pa): the default scenario bends."""
 
+SOLVER_TOLERANCE = 1e-5
+"""Default solver_tolerance of the arm FMUs. Measured on the default scenario (2 s) against
+CVODES at 1e-11: states within 7.4e-5 of their largest magnitude, the tip within 21 um over
+its 0.94 m travel, section angles within 0.001 deg (1e-6: 6.9e-6, 2.2 um; docs/fmu.md)."""
+
 
 def arm_component(n_sections: int = 3, damping: float = DEFAULT_DAMPING,
                   kinetic: str = "lumped", pam_model: str | None = None,
@@ -94,6 +99,7 @@ def arm_component(n_sections: int = 3, damping: float = DEFAULT_DAMPING,
         checks=checks,
         documentation=__doc__,
         default_experiment=(0.0, 2.0, 1e-2),
+        tolerance=SOLVER_TOLERANCE,
     )
 
 

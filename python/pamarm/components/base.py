@@ -87,6 +87,9 @@ class Component:
     default_experiment: tuple = (0.0, 1.0, 1e-3)
     """(start time, stop time, communication step size) of the default scenario."""
     residual: ca.Function | None = None
+    tolerance: float = 1e-6
+    """Default relative tolerance of the FMU's co-simulation solver (solver_tolerance's start
+    value and the DefaultExperiment tolerance)."""
 
     def __post_init__(self):
         names = [v.name for v in self.all_variables()]
@@ -107,6 +110,8 @@ class Component:
         for message, function in self.checks:
             if function.n_in() != 3 or function.numel_out(0) != 1:
                 raise InputError(f"{self.name}.checks", message, "a scalar Function (x, u, p)")
+        if not 0.0 < self.tolerance < 1.0:
+            raise InputError(f"{self.name}.tolerance", self.tolerance, "a number in (0, 1)")
         if self.residual is not None:
             half = len(self.states) // 2
             got = tuple(self.residual.numel_in(i) for i in range(self.residual.n_in()))

@@ -44,7 +44,6 @@ instructions)."""
 BIG_SOURCE = 1_000_000
 """Generated files above this size (bytes) compile with -O1: gcc -O2 time grows steeply."""
 
-DEFAULT_TOLERANCE = 1e-6
 PLATFORM = {2: "linux64", 3: "x86_64-linux"}
 SHARED_SOURCES = ["model.c", "solver.c"]
 GENERATORS = [Path(__file__).with_name(n) for n in ("build.py", "codegen.py", "model_description.py")]
@@ -116,7 +115,8 @@ def build_fmu(component_name: str, fmi_version: int = 2, out_dir=None, **params)
     identifier = _model_identifier(component_name, params)
     with tempfile.TemporaryDirectory() as scratch:
         sources = Path(scratch)
-        generated = write_model_sources(component, "TOKEN_PLACEHOLDER", DEFAULT_TOLERANCE, sources)
+        generated = write_model_sources(component, "TOKEN_PLACEHOLDER", component.tolerance,
+                                        sources)
         shared = [C_LAYER / "src" / f for f in SHARED_SOURCES + HEADERS + [f"fmi{fmi_version}.c"]]
         shared += [C_LAYER / "include" / f for f in _fmi_headers(fmi_version)]
         digest = hashlib.sha256()
@@ -160,7 +160,7 @@ def _assemble(component, identifier, fmi_version, token, sources, shared, genera
     _run([CC, "-shared", "-o", str(library), *map(str, objects), "-lm"], sources)
     compile_seconds = time.perf_counter() - started
     description = model_description(component, fmi_version, identifier, token, c_files,
-                                     dependencies(component), DEFAULT_TOLERANCE)
+                                     dependencies(component), component.tolerance)
     staging = target_dir.with_name(target_dir.name + f".{os.getpid()}.tmp")
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir(parents=True)

@@ -4,8 +4,8 @@ Three ways to run the same model: the FMU through fmpy's raw ctypes calls, the C
 (the FMU's doStep called from a C loop, and the generated model function alone), and the
 model as a CasADi Function called from Python. Prints a table, the real-time factor of
 the arm's default scenario (2 s of simulated time, communication step 10 ms) and of a run
-with 1 ms communication steps and pressures changing every step, and the C doStep of the
-pneumatic FMUs at 1 ms with inputs held and changing.
+with 1 ms communication steps and pressures changing every step at solver_tolerance 1e-3 to
+1e-7, and the C doStep of the pneumatic FMUs at 1 ms with inputs held and changing.
 Run: .venv/bin/python benchmarks/bench_fmu.py
 """
 
@@ -44,6 +44,11 @@ int main(int argc, char **argv)
     for (int r = 0; r < repeats; r++) {
         fmi2Component c = fmi2Instantiate("b", fmi2CoSimulation, pamarm_model_info.token, "",
                                           &callbacks, fmi2False, fmi2False);
+        if (argc > 5) {   /* solver_tolerance, the last value reference */
+            fmi2ValueReference vr = VR_TOL(info);
+            double tolerance = atof(argv[5]);
+            fmi2SetReal(c, &vr, 1, &tolerance);
+        }
         fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0);
         fmi2EnterInitializationMode(c);
         fmi2ExitInitializationMode(c);
@@ -109,11 +114,13 @@ def c_loop(path: Path) -> Path:
     return _LOOPS[path]
 
 
-def c_floor(path: Path, step: float, stop: float, varying: int = 0) -> dict:
+def c_floor(path: Path, step: float, stop: float, varying: int = 0,
+            tolerance: float | None = None) -> dict:
     """Microseconds per doStep from C (inputs held, or changing every step: varying 1 the
     arm's pressures by 1 bar, varying 2 every input by 5 %) and per generated-model
-    evaluation."""
-    output = subprocess.run([str(c_loop(path)), str(step), str(stop), "3", str(int(varying))],
+    evaluation; tolerance sets solver_tolerance (default: the FMU's)."""
+    extra = [] if tolerance is None else [repr(tolerance)]
+    output = subprocess.run([str(c_loop(path)), str(step), str(stop), "3", str(int(varying)), *extra],
                             check=True, capture_output=True, text=True).stdout
     return json.loads(output)
 
@@ -181,13 +188,15 @@ def main():
           f"{stop / (raw * 1e-6 * n):.0f}x real time through fmpy raw calls, "
           f"{stop / (floor['do_step'] * 1e-6 * n):.0f}x from C")
     path = build_fmu("arm", 2)
-    changing = c_floor(path, 1e-3, 3.0, varying=1)["do_step"]
-    print(f"arm, 1 ms communication steps, pressures changing every step (3 s): "
-          f"{changing:.1f} us per doStep from C, {1e-3 / (changing * 1e-6):.0f}x real time")
-    for loose in (1e-4, 1e-3):
-        raw = fmpy_raw(path, step, stop, tolerance=loose)
-        print(f"  with solver_tolerance {loose:g}: {raw:.0f} us per doStep, "
-              f"{stop / (raw * 1e-6 * n):.0f}x real time")
+    print("arm by solver_tolerance: us per doStep from C / through fmpy raw calls (real-time factor)")
+    for value in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+        held = c_floor(path, step, stop, tolerance=value)["do_step"]
+        raw = fmpy_raw(path, step, stop, tolerance=value)
+        changing = c_floor(path, 1e-3, 3.0, varying=1, tolerance=value)["do_step"]
+        print(f"  {value:5.0e}: default scenario {held:5.1f} / {raw:5.1f} us "
+              f"({stop / (held * 1e-6 * n):4.0f}x / {stop / (raw * 1e-6 * n):4.0f}x); "
+              f"1 ms steps, pressures changing every step (3 s): {changing:5.1f} us from C "
+              f"({1e-3 / (changing * 1e-6):.0f}x)")
     print("pneumatic FMUs, 1 ms communication steps (3 s), C doStep:")
     for name in ("proportional_valve", "pam_chamber", "regulated_supply"):
         path = build_fmu(name, 2)

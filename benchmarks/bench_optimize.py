@@ -1,9 +1,10 @@
 """Reach OCP speed: solve time and IPOPT iterations vs intervals (cold and warm), the
-Hessian and degree levers, the re-integration error of each degree, and inverse statics
-per pose, for the seed's three-section arm.
+Hessian and degree levers, the same over five reaches per Hessian mode, the
+re-integration error of each degree, and inverse statics per pose, for the seed's
+three-section arm.
 
 Run: .venv/bin/python benchmarks/bench_optimize.py [--intervals 20 50 100] [--degree 2]
-     [--levers] [--accuracy]
+     [--levers] [--reaches] [--accuracy]
 """
 
 import argparse
@@ -24,15 +25,23 @@ OFFSET = np.array([0.03, 0.01, -0.03])
 SCENARIO_TIP = (0.10, 0.03, 0.82)
 """The main job's target (scenarios/reach_target.toml)."""
 
+REACHES = {"bench": OFFSET, "sideways": np.array([-0.04, 0.02, -0.02]),
+           "up": np.array([0.0, -0.03, -0.04]), "near": np.array([0.01, 0.0, -0.005])}
+"""Tip offsets from the hanging tip of the --reaches table (plus the main job's target):
+cold iteration counts move by tens from one reach to the next."""
 
-def reach(plant, intervals, degree, hessian, compiled=True):
-    """(build s, cold iterations, cold s, warm iterations, warm s) of the reach and a 5 mm
-    nearby target warm started from it."""
-    tip = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
+
+def reach(plant, intervals, degree, hessian, compiled=True, tip=None, problem=None):
+    """(build s, cold iterations, cold s, warm iterations, warm s) of the reach (default: the
+    hanging tip + OFFSET) and a 5 mm nearby target warm started from it."""
+    if tip is None:
+        tip = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel() \
+            + OFFSET
     started = time.perf_counter()
-    problem = ReachProblem(plant, intervals, degree, hessian=hessian, compiled=compiled)
+    if problem is None:
+        problem = ReachProblem(plant, intervals, degree, hessian=hessian, compiled=compiled)
     build = time.perf_counter() - started
-    target = ReachTarget(tuple(tip + OFFSET), duration=2.0)
+    target = ReachTarget(tuple(tip), duration=2.0)
     try:
         cold = problem.solve(target)
         warm = problem.solve(ReachTarget(tuple(np.array(target.tip) + [0.005, 0, 0]), 2.0),
@@ -58,6 +67,8 @@ def main():
     parser.add_argument("--intervals", type=int, nargs="+", default=[20, 50, 100])
     parser.add_argument("--degree", type=int, default=2)
     parser.add_argument("--levers", action="store_true", help="also compare Hessian modes")
+    parser.add_argument("--reaches", action="store_true",
+                        help="cold and warm solves of five reaches per Hessian mode (50 x 2)")
     parser.add_argument("--accuracy", action="store_true",
                         help="re-integration error per degree and intervals")
     args = parser.parse_args()
@@ -74,10 +85,19 @@ def main():
         result = reach(plant, intervals, args.degree, "static")
         print(f"{intervals:9d} {args.degree:6d} static        " + _row(result))
     if args.levers:
-        for hessian, degree in (("exact", 2), ("limited-memory", 2), ("static", 3),
-                                ("static", 1)):
-            result = reach(plant, 20, degree, hessian)
-            print(f"{20:9d} {degree:6d} {hessian:14s}" + _row(result))
+        for hessian, degree in (("coupled", 2), ("exact", 2), ("limited-memory", 2),
+                                ("static", 3), ("static", 1)):
+            result = reach(plant, 50, degree, hessian)
+            print(f"{50:9d} {degree:6d} {hessian:14s}" + _row(result))
+    if args.reaches:
+        print("reach     hessian        build_s  cold_it cold_s  warm_it warm_s")
+        reaches = {name: tip + offset for name, offset in REACHES.items()}
+        reaches["scenario"] = np.array(SCENARIO_TIP)
+        for hessian in ("static", "coupled", "exact"):
+            problem = ReachProblem(plant, 50, 2, hessian=hessian)
+            for name, target in reaches.items():
+                result = reach(plant, 50, 2, hessian, tip=target, problem=problem)
+                print(f"{name:9s} {hessian:14s}" + _row(result))
     if args.accuracy:
         print("target    intervals degree  max_mm  final_mm (re-integrated tip vs OCP)")
         for name, target in (("bench", tip + OFFSET), ("scenario", np.array(SCENARIO_TIP))):

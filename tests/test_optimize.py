@@ -92,6 +92,26 @@ def test_compiled_point_functions_equal_the_virtual_machine(plant, problem):
         assert np.allclose(ca.densify(a), ca.densify(b), rtol=1e-12, atol=1e-12)
 
 
+def test_coupled_hessian_keeps_the_q_a_and_qd_qd_inertial_blocks(plant, problem):
+    """"coupled" = "static" plus exactly the exact Hessian's inertial (a, q) and (qd, qd)
+    blocks; the inertial curvature it drops (in q, and across q and qd) is not zero."""
+    n = plant.n
+    rng = np.random.default_rng(6)
+    w = np.concatenate([plant.hanging_state()[:3 * n] / problem.scales, np.zeros(n)]) \
+        + 0.3 * rng.standard_normal(4 * n)
+    lam = rng.standard_normal(n)
+    dense = {mode: np.asarray(ca.densify(ca.triu2symm(point_derivatives(
+        plant.model, problem.scales, hessian=mode).hessian(w, lam))))
+        for mode in ("exact", "coupled", "static")}
+    kept = np.zeros((4 * n, 4 * n), dtype=bool)
+    kept[3 * n:, :n] = kept[:n, 3 * n:] = kept[n:2 * n, n:2 * n] = True
+    inertial = dense["exact"] - dense["static"]
+    assert np.allclose(dense["coupled"], dense["static"] + np.where(kept, inertial, 0.0),
+                       rtol=1e-10, atol=1e-10)
+    assert np.abs(inertial[kept]).max() > 1e-3
+    assert np.abs(inertial[~kept]).max() > 1e-6
+
+
 def test_reach_hits_the_target_and_ends_at_rest(reach, plant):
     assert reach.success
     assert reach.tip_error < 1e-4

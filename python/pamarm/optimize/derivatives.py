@@ -5,9 +5,16 @@ expensive part of the collocation NLP. Through an MX map CasADi differentiates i
 at every call; here its Jacobian and the Hessian of lam . r are SX Functions built once,
 mapped over the points and, optionally, compiled to C (gcc -O1, cached on a content hash).
 
-Hessian modes: "exact" (all of lam . r) and "static" (gravity and PAM forces only: the
-inertial curvature of M(q) a + C qd, small in reaches of a second or more, is dropped; an
-inexact Newton step whose Jacobian is still exact, so the solution is the same).
+Hessian modes (the Jacobian is exact in all, so the solution is the same; the inexact ones
+are inexact Newton steps):
+- "exact": all of lam . r;
+- "coupled": gravity and PAM forces, plus the inertial curvature that couples q with a
+  (d/dq of M(q) lam) and qd with itself (the Coriolis forces are quadratic in qd); the
+  inertial curvature in q alone and across q and qd (second derivatives of M and C in q)
+  is dropped: the point block gets cheaper to evaluate and IPOPT still converges
+  superlinearly (docs/optimize.md);
+- "static": gravity and PAM forces only (the inertial curvature of M(q) a + C qd, small in
+  reaches of a second or more, dropped): cheapest, but converges linearly.
 """
 
 import hashlib
@@ -23,7 +30,7 @@ import numpy as np
 from ..errors import InputError, PamarmError
 from ..units import P_ATM
 
-HESSIANS = ("exact", "static")
+HESSIANS = ("exact", "coupled", "static")
 
 CACHE_DIR = Path(os.environ.get("PAMARM_BUILD", Path(__file__).resolve().parents[3] / "build")) \
     / "optimize"
@@ -63,9 +70,21 @@ def point_derivatives(model, scales, acceleration_scale: float = 1.0,
     residual = (model.inertial_forces(q, qd, a) + static + ca.DM(model.damping) * qd) \
         / force_scale
     lam = ca.SX.sym("lam", n)
-    curved = residual if hessian == "exact" else static / force_scale
     jac = ca.jacobian(residual, w)
-    hess = ca.triu(ca.hessian(ca.dot(lam, curved), w)[0])
+    if hessian == "exact":
+        hess = ca.hessian(ca.dot(lam, residual), w)[0]
+    else:
+        hess = ca.hessian(ca.dot(lam, static) / force_scale, w)[0]
+    if hessian == "coupled":
+        inertial = ca.dot(lam, model.inertial_forces(q, qd, a)) / force_scale
+        w_q, w_qd, w_a = w[:n], w[n:2 * n], w[3 * n:]
+        q_a = ca.jacobian(ca.gradient(inertial, w_a), w_q)      # rows a, columns q
+        blocks = ca.SX(4 * n, 4 * n)
+        blocks[3 * n:, :n] = q_a
+        blocks[:n, 3 * n:] = q_a.T
+        blocks[n:2 * n, n:2 * n] = ca.hessian(inertial, w_qd)[0]
+        hess = hess + blocks
+    hess = ca.triu(hess)
     functions = [ca.Function("pam_residual", [w], [residual], ["w"], ["r"], {"cse": True}),
                  ca.Function("jac_pam_residual", [w, ca.SX.sym("out_r", n)], [jac],
                              ["w", "out_r"], ["jac_r_w"], {"cse": True}),

@@ -147,9 +147,10 @@ class ReachProblem:
     intervals: control intervals; degree: Radau points per interval; controls: one of
     CONTROLS; objective: one of OBJECTIVES; air_budget: optional supply-air bound (kg);
     with_orientation / with_angles / waypoints: which target parts the NLP carries;
-    hessian: "exact", "static" (the residual's inertial curvature dropped, see
-    pamarm.optimize.derivatives) or "limited-memory" (IPOPT's L-BFGS); compiled: the
-    point derivatives as C (gcc, cached under build/optimize) instead of CasADi's VM.
+    hessian: "static" (the residual's inertial curvature dropped), "coupled" (only its
+    curvature in q alone and across q and qd dropped), "exact" (see
+    pamarm.optimize.derivatives) or "limited-memory" (IPOPT's L-BFGS); compiled: the point
+    derivatives as C (gcc, cached under build/optimize) instead of CasADi's VM.
     """
 
     def __init__(self, plant: ActuatedArm, intervals: int = 50, degree: int = 2, *,

@@ -59,6 +59,11 @@
 #define MAX_GROWTH 10.0
 #define KEEP_STEP 1.2                 /* NDF step-size changes below this factor are not made */
 
+/* max and min of two numbers (fmax and fmin without their NaN rules, which make them
+ * library calls at -O2; the solver compares finite values only). */
+static inline double larger(double a, double b) { return a > b ? a : b; }
+static inline double smaller(double a, double b) { return a < b ? a : b; }
+
 /* NDF constants (Shampine and Reichelt, Table 1). */
 static const double KAPPA[MAX_ORDER + 2] = {0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0, 0.0};
 
@@ -348,7 +353,7 @@ static double row_error(const Instance *inst, const Solver *s, int j)
     double sum = 0.0;
     for (int i = 0; i < n; i++) {
         const double x1 = T(j, j)[i];
-        const double scale = rtol * (inst->info->x_nominal[i] + fmax(fabs(inst->x[i]), fabs(x1)));
+        const double scale = rtol * (inst->info->x_nominal[i] + larger(fabs(inst->x[i]), fabs(x1)));
         const double e = (x1 - T(j, j - 1)[i]) / scale;
         sum += e * e;
     }
@@ -364,8 +369,8 @@ static double row_work(int j)
 /* Step size for which row j's error estimate err would be about 1/2 (local order j + 1). */
 static double optimal_step(double h, double err, int j)
 {
-    const double factor = 0.94 * pow(0.65 / fmax(err, 1e-10), 1.0 / (j + 1));
-    return h * fmin(4.0, fmax(0.05, factor));
+    const double factor = 0.94 * pow(0.65 / larger(err, 1e-10), 1.0 / (j + 1));
+    return h * smaller(4.0, larger(0.05, factor));
 }
 
 /* Lowest target row for the relative tolerance rtol: 2 at 1e-3, 3 at 1e-4, 5 at 1e-5, 6 from
@@ -384,14 +389,14 @@ static Status extrapolation_integrate(Instance *inst, Solver *s, double t, doubl
     double h = s->h > 0.0 ? s->h : 1e-2 * (t_end - t);   /* proposed step size */
     const int lowest = lowest_target(inst->tolerance);
     int k = s->order > 0.0 ? (int)s->order : lowest;
-    double hopt[ROWS], work[ROWS];
+    double errors[ROWS], hopt[ROWS], work[ROWS];   /* hopt, work: only where needed */
     int fresh = 1;   /* f is evaluated at the current x: solver_integrate left f(x) in xdot */
     memcpy(s->f, inst->xdot, sizeof(double) * (size_t)n);
     for (int steps = 0; t < t_end; steps++) {
         if (steps >= MAX_STEPS)
             return model_error(inst, "%s: more than %d internal steps before t=%g",
                                inst->instance_name, MAX_STEPS, t_end);
-        const double pieces = fmax(1.0, ceil((t_end - t) / h * (1.0 - 1e-9)));
+        const double pieces = larger(1.0, ceil((t_end - t) / h * (1.0 - 1e-9)));
         const int last = pieces == 1.0;
         const double h_try = (t_end - t) / pieces;
         if (!fresh) {
@@ -408,9 +413,7 @@ static Status extrapolation_integrate(Instance *inst, Solver *s, double t, doubl
             }
             if (j == 0) continue;
             top = j;
-            const double err = row_error(inst, s, j);
-            hopt[j] = optimal_step(h_try, err, j);
-            work[j] = row_work(j) / hopt[j];
+            const double err = errors[j] = row_error(inst, s, j);
             if (j < k - 1) continue;
             if (err <= 1.0) {
                 accepted = j;
@@ -420,6 +423,10 @@ static Status extrapolation_integrate(Instance *inst, Solver *s, double t, doubl
             const double need = j == k - 1 ? pow((k + 1.0) * (k + 2.0) / 2.0, 2.0)
                               : j == k ? pow(k + 2.0, 2.0) : 1.0;
             if (err > need) break;
+        }
+        for (int j = accepted >= 0 && top >= 2 ? top - 1 : 1; j <= top; j++) {
+            hopt[j] = optimal_step(h_try, errors[j], j);
+            work[j] = row_work(j) / hopt[j];
         }
         if (accepted >= 0) {
             memcpy(inst->x, T(top, top), sizeof(double) * (size_t)n);
@@ -431,7 +438,7 @@ static Status extrapolation_integrate(Instance *inst, Solver *s, double t, doubl
             if (next < lowest) next = lowest;
             if (next > ROWS - 2) next = ROWS - 2;
             double h_new = next <= top ? hopt[next] : hopt[top] * row_work(next) / row_work(top);
-            h = h_new >= h_try && h_new <= 1.2 * h ? fmax(h, h_try) : h_new;   /* keep the factors */
+            h = h_new >= h_try && h_new <= 1.2 * h ? larger(h, h_try) : h_new;   /* keep the factors */
             k = next;
             fresh = 0;
             s->age += 1.0;
@@ -447,11 +454,11 @@ static Status extrapolation_integrate(Instance *inst, Solver *s, double t, doubl
                         if (work[i] < work[best]) best = i;
                     k = best < k ? best : k;
                     if (k < lowest) k = lowest;
-                    h = fmin(hopt[k < top ? k : top], 0.9 * h_try);
+                    h = smaller(hopt[k < top ? k : top], 0.9 * h_try);
                 }
                 if (s->age > 0.0) s->age = -1.0;
             }
-            if (h < 1e-14 * fmax(1.0, fabs(t)))
+            if (h < 1e-14 * larger(1.0, fabs(t)))
                 return model_error(inst, "%s: step size %g too small at t=%g (tolerance %g)",
                                    inst->instance_name, h, t, inst->tolerance);
         }
@@ -493,7 +500,7 @@ static void rescale(const Instance *inst, Solver *s, int order, double factor)
     for (int j = 1; j <= order; j++) {
         double *restrict row = next + (j - 1) * n;
         for (int i = 1; i <= order; i++) {
-            double ru = 0.0;   /* (R U)_ij; R_i0 = 0 for i >= 1, U_0j sums with R_i0 */
+            double ru = 0.0;   /* (R U)_ij = sum over l >= 1 of R_il U_lj (R_i0 = 0) */
             for (int l = 1; l <= order; l++) ru += R[i][l] * U[l][j];
             const double *restrict d = s->D + i * n;
             for (int x = 0; x < n; x++) row[x] += ru * d[x];
@@ -521,13 +528,13 @@ static void start(Instance *inst, Solver *s, double span)
     const double *f = inst->xdot;
     set_scale(inst, s, inst->x);
     const double d0 = norm(n, inst->x, s->scale), d1 = norm(n, f, s->scale);
-    const double h0 = fmin(span, d0 < 1e-5 || d1 < 1e-5 ? 1e-6 : 0.01 * d0 / d1);
+    const double h0 = smaller(span, d0 < 1e-5 || d1 < 1e-5 ? 1e-6 : 0.01 * d0 / d1);
     for (int i = 0; i < n; i++) s->y[i] = inst->x[i] + h0 * f[i];
     model_evaluate(inst, inst->info->ode, s->y, s->f);
     for (int i = 0; i < n; i++) s->dy[i] = (s->f[i] - f[i]) / h0;
-    const double d2 = fmax(d1, norm(n, s->dy, s->scale));
-    const double h1 = d2 <= 1e-15 ? fmax(1e-6, 1e-3 * h0) : sqrt(0.01 / d2);
-    s->ndf_h = fmin(span, fmin(100.0 * h0, h1));
+    const double d2 = larger(d1, norm(n, s->dy, s->scale));
+    const double h1 = d2 <= 1e-15 ? larger(1e-6, 1e-3 * h0) : sqrt(0.01 / d2);
+    s->ndf_h = smaller(span, smaller(100.0 * h0, h1));
     memset(s->D, 0, sizeof(double) * (size_t)(HISTORY * n));
     memcpy(s->D, inst->x, sizeof(double) * (size_t)n);
     for (int i = 0; i < n; i++) s->D[n + i] = s->ndf_h * f[i];
@@ -621,13 +628,13 @@ static int newton(Instance *inst, Solver *s, int order, double c)
         if (k > 0) {
             const double rate = size / previous;
             if (rate > 2.0) return 0;   /* diverging */
-            s->rate = fmax(0.3 * s->rate, rate);
+            s->rate = larger(0.3 * s->rate, rate);
         }
         for (int i = 0; i < n; i++) {
             s->y[i] += s->dy[i];
             s->d[i] += s->dy[i];
         }
-        if (size * fmin(1.0, s->rate) <= tolerance) return 1;
+        if (size * smaller(1.0, s->rate) <= tolerance) return 1;
         previous = size;
     }
     return 0;
@@ -644,7 +651,7 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
             return model_error(inst, "%s: more than %d internal steps before t=%g",
                                inst->instance_name, MAX_STEPS, t_end);
         /* equal pieces of at most h up to t_end (h kept when it already fits) */
-        const double pieces = fmax(1.0, ceil((t_end - t) / s->ndf_h * (1.0 - 1e-9)));
+        const double pieces = larger(1.0, ceil((t_end - t) / s->ndf_h * (1.0 - 1e-9)));
         const int last = pieces == 1.0;
         const double landing = (t_end - t) / pieces;
         if (landing < s->ndf_h * (1.0 - 1e-9)) {
@@ -653,7 +660,7 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
             s->equal_steps = 0.0;
         }
         const double h = s->ndf_h;
-        if (h < 1e-14 * fmax(1.0, fabs(t)))
+        if (h < 1e-14 * larger(1.0, fabs(t)))
             return model_error(inst, "%s: step size %g too small at t=%g (tolerance %g)",
                                inst->instance_name, h, t, inst->tolerance);
         renew_ndf_jacobian(inst, s);
@@ -691,7 +698,7 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
         set_scale(inst, s, s->y);
         const double error = s->error_const[order] * norm(n, s->d, s->scale);
         if (error > 1.0) {
-            const double shrink = fmax(0.2, 0.9 * pow(error, -1.0 / (order + 1)));
+            const double shrink = larger(0.2, 0.9 * pow(error, -1.0 / (order + 1)));
             rescale(inst, s, order, shrink);
             s->ndf_h *= shrink;
             s->equal_steps = 0.0;
@@ -722,13 +729,13 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
                           ? s->error_const[order + 1] * norm(n, s->D + (order + 2) * n, s->scale)
                           : HUGE_VAL;
         double growth[3];
-        growth[0] = low == HUGE_VAL ? 0.0 : pow(fmax(low, 1e-10), -1.0 / order);
-        growth[1] = pow(fmax(error, 1e-10), -1.0 / (order + 1));
-        growth[2] = high == HUGE_VAL ? 0.0 : pow(fmax(high, 1e-10), -1.0 / (order + 2));
+        growth[0] = low == HUGE_VAL ? 0.0 : pow(larger(low, 1e-10), -1.0 / order);
+        growth[1] = pow(larger(error, 1e-10), -1.0 / (order + 1));
+        growth[2] = high == HUGE_VAL ? 0.0 : pow(larger(high, 1e-10), -1.0 / (order + 2));
         int best = 1;
         for (int i = 0; i < 3; i++)
             if (growth[i] > growth[best]) best = i;
-        const double grow = fmin(MAX_GROWTH, 0.9 * growth[best]);
+        const double grow = smaller(MAX_GROWTH, 0.9 * growth[best]);
         if (best == 1 && grow < KEEP_STEP) continue;
         /* steps of span / k fit every communication step of this length without a change */
         const double h_new = span / ceil(span / (grow * h) * (1.0 - 1e-9));

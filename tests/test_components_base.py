@@ -1,9 +1,13 @@
-"""Component definitions: validation of variables and Functions, reference integration."""
+"""Component definitions: validation of variables and Functions, reference integration, the
+arm's residual."""
 
 import casadi as ca
 import numpy as np
 import pytest
 
+from pamarm.arm.description import default_arm
+from pamarm.arm.dynamics import ArmModel
+from pamarm.arm.experiments import with_ossicles
 from pamarm.components import Component, Variable, component_registry, create_component
 from pamarm.errors import InputError
 
@@ -60,3 +64,32 @@ def test_unknown_component_lists_the_known_ones():
     with pytest.raises(InputError, match="component"):
         create_component("no_such_component")
     assert isinstance(component_registry(), dict)
+
+
+def test_a_residual_of_the_wrong_shape_and_a_bad_tolerance_are_refused():
+    x, u, p, a = ca.SX.sym("x", 1), ca.SX.sym("u", 1), ca.SX.sym("p", 1), ca.SX.sym("a", 1)
+    with pytest.raises(InputError, match="residual"):   # one state: not [q; v]
+        _lag(residual=ca.Function("r", [x, u, p, a], [a - u]))
+    with pytest.raises(InputError, match="tolerance"):
+        _lag(tolerance=0.0)
+
+
+def test_the_arm_residual_vanishes_at_the_ode_accelerations_and_dr_da_is_the_mass_matrix():
+    """The contract the FMU's implicit solver relies on: r(x, u, p, a) = 0 exactly where a
+    is the ODE's q'', and dr/da is the mass matrix (at the input payload)."""
+    component = create_component("arm")
+    model_m = component.n_x // 2
+    rng = np.random.default_rng(7)
+    _, u0, p0 = component.start_vectors()
+    xs, us, acc = ca.SX.sym("x", component.n_x), ca.SX.sym("u", component.n_u), ca.SX.sym("a", model_m)
+    dr_da = ca.Function("dr_da", [xs, us, acc], [ca.jacobian(component.residual(xs, us, p0, acc), acc)])
+    mass = ArmModel(with_ossicles(default_arm(3), True)).mass_matrix_payload
+    for _ in range(3):
+        x = np.concatenate([rng.normal(0.0, 3e-3, model_m), rng.normal(0.0, 5e-2, model_m)])
+        u = u0 + np.append(rng.uniform(-5e4, 5e4, model_m), 0.05)
+        a = np.array(component.derivatives(x, u, p0)).ravel()[model_m:]
+        forces = np.abs(np.array(component.residual(x, u, p0, np.zeros(model_m)))).max()
+        assert np.abs(np.array(component.residual(x, u, p0, a))).max() < 1e-9 * forces
+        assert np.abs(np.array(component.residual(x, u, p0, a + 1.0))).max() > 1e-3 * forces
+        np.testing.assert_allclose(np.array(dr_da(x, u, np.zeros(model_m))),
+                                   np.array(mass(x[:model_m], u[-1])), rtol=1e-10, atol=1e-14)

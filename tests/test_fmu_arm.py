@@ -1,5 +1,6 @@
-"""Arm FMUs: validation, fmpy ME/CS, ecos and libcosim against the CasADi reference,
-directional derivatives, FMU state rewind, independent instances."""
+"""Arm FMUs: validation, fmpy ME/CS, ecos and libcosim against the CasADi reference (inputs
+held and changing between steps), directional derivatives, FMU state rewind, independent
+instances."""
 
 import casadi as ca
 import numpy as np
@@ -50,7 +51,7 @@ def test_arm_cosimulation_matches_the_reference(arm, version):
 
 
 def test_arm_cosimulation_error_follows_the_solver_tolerance(arm):
-    """The embedded solver's order choice depends on solver_tolerance (fmu/src/solver.c):
+    """The embedded solver's steps and orders follow solver_tolerance (fmu/src/solver.c):
     at every tolerance the global error over 2 s stays within a few tens of it and shrinks
     with it."""
     component = arm["component"]
@@ -189,3 +190,48 @@ def test_arm_section_matches_the_reference():
                               start_values={"solver_tolerance": TOLERANCE},
                               output=[v.name for v in component.states])
         assert _relative_error(result, component, x) < REQUIRED
+
+
+def _piecewise_reference(component, pressures, steps):
+    """CVODES reference with the inputs held over each step: pressures(k) -> u of step k."""
+    x = component.start_vectors()[0]
+    rows = []
+    for k in range(steps):
+        x = component.simulate([k * STEP, (k + 1) * STEP], x, pressures(k), rtol=1e-10,
+                               atol=1e-12)[0][-1]
+        rows.append(x)
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("changes", ["once", "every step"])
+def test_cosimulation_with_changing_pressures_matches_the_reference(arm, changes):
+    """After an input change the solver takes that communication step with the one-step
+    extrapolation and restarts its multistep history (fmu/src/solver.c): both paths and the
+    switch between them must keep the 1e-6 agreement."""
+    component = arm["component"]
+    _, u0, _ = component.start_vectors()
+    steps = 60
+
+    def pressures(k):
+        u = u0.copy()
+        if changes == "once":
+            u[:3] += 1e5 if k >= 20 else 0.0
+        else:
+            u[:-1] += 5e4 * np.sin(0.3 * k + np.arange(component.n_u - 1))
+        return u
+
+    x_ref = _piecewise_reference(component, pressures, steps)
+    names = [v.name for v in component.states]
+    instance = OpenFmu(arm[2])
+    try:
+        instance.initialize(start_values={"solver_tolerance": TOLERANCE})
+        rows = []
+        for k in range(steps):
+            for v, value in zip(component.inputs, pressures(k)):
+                instance.set(v.name, value)
+            instance.fmu.doStep(k * STEP, STEP)
+            rows.append(instance.get(*names))
+    finally:
+        instance.free()
+    error = np.max(np.abs(np.array(rows) - x_ref), axis=0) / np.max(np.abs(x_ref), axis=0)
+    assert np.max(error) < REQUIRED

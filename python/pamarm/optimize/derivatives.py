@@ -11,8 +11,8 @@ are inexact Newton steps):
 - "coupled": gravity and PAM forces, plus the inertial curvature that couples q with a
   (d/dq of M(q) lam) and qd with itself (the Coriolis forces are quadratic in qd); the
   inertial curvature in q alone and across q and qd (second derivatives of M and C in q)
-  is dropped: the point block gets cheaper to evaluate and IPOPT still converges
-  superlinearly (docs/optimize.md);
+  is dropped: cheaper per iteration than "exact" and superlinear at the end, but over
+  several reaches not fewer iterations than "static" (docs/optimize.md);
 - "static": gravity and PAM forces only (the inertial curvature of M(q) a + C qd, small in
   reaches of a second or more, dropped): cheapest, but converges linearly.
 """

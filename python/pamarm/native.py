@@ -1,4 +1,5 @@
-"""C source text compiled once into a shared library, cached by a hash of the text and the flags.
+"""C source text (hand-written, or generated from CasADi Functions) compiled once into a shared
+library, cached by a hash of the text and the flags.
 
 The compiled parts outside the FMUs (the co-simulation loop, the optimizer's point derivatives)
 live in build/<part>/<name>_<hash>.so; PAMARM_BUILD moves the cache. Concurrent builders each
@@ -10,6 +11,8 @@ import os
 import subprocess
 import tempfile
 from pathlib import Path
+
+import casadi as ca
 
 from .errors import PamarmError
 
@@ -35,3 +38,11 @@ def shared_library(name: str, source: str, part: str, flags=("-O2",)) -> Path:
             raise PamarmError(f"gcc failed on {name}: {result.stderr[-600:]}")
         os.replace(partial, library)
     return library
+
+
+def generated_source(name: str, functions) -> str:
+    """C text of CasADi Functions from CasADi's code generator (no header), one file `name`."""
+    generator = ca.CodeGenerator(name, {"with_header": False})
+    for function in functions:
+        generator.add(function)
+    return generator.dump()

@@ -208,7 +208,8 @@ def _parse_master(source, table):
     from .cosim.master import ALGORITHMS
 
     _check_keys(source, "master.", table, {"algorithm", "step", "stop_time", "start_time", "iterate",
-                                          "rtol", "atol", "max_iterations", "order", "output_interval"})
+                                          "rtol", "atol", "max_iterations", "order", "output_interval",
+                                          "input_derivatives"})
     algorithm = table.get("algorithm", "gauss-seidel")
     if algorithm not in ALGORITHMS:
         raise ScenarioError(source, "master.algorithm", algorithm, f"one of {list(ALGORITHMS)}")
@@ -221,6 +222,7 @@ def _parse_master(source, table):
         "start_time": _quantity_seconds(source, "master.start_time", table.get("start_time", 0.0),
                                         allow_zero=True),
         "iterate": _bool(source, "master.iterate", table.get("iterate", False)),
+        "input_derivatives": _bool(source, "master.input_derivatives", table.get("input_derivatives", False)),
         "order": table.get("order"),
         "output_interval": (None if "output_interval" not in table else
                             _quantity_seconds(source, "master.output_interval", table["output_interval"])),

@@ -12,6 +12,7 @@
 
 #include <stdbool.h>
 #include <stddef.h>
+#include <string.h>
 
 enum UnitKind { UNIT_FMI2 = 0, UNIT_FMI3 = 1, UNIT_CONSTANT = 2, UNIT_TABLE = 3, UNIT_SUM = 4, UNIT_PYTHON = 5,
                 UNIT_FUNCTION = 6 };
@@ -25,6 +26,7 @@ enum Call { CALL_PUSH = 0, CALL_STEP = 1, CALL_UPDATE = 2 };
 typedef int (*Fmi2SetReal)(void *, const unsigned *, size_t, const double *);
 typedef int (*Fmi2GetReal)(void *, const unsigned *, size_t, double *);
 typedef int (*Fmi2DoStep)(void *, double, double, int);
+typedef int (*Fmi2SetRealInputDerivatives)(void *, const unsigned *, size_t, const int *, const double *);
 typedef int (*Fmi3SetFloat64)(void *, const unsigned *, size_t, const double *, size_t);
 typedef int (*Fmi3GetFloat64)(void *, const unsigned *, size_t, double *, size_t);
 typedef int (*Fmi3DoStep)(void *, double, double, bool, bool *, bool *, bool *, double *);
@@ -67,6 +69,18 @@ typedef struct {
     double **res;
     long long *iw;
     double *w;
+    /* FMI 2 input derivatives (first order) for FMUs that can interpolate their inputs: the
+     * slope between the values pushed at the last two communication points, for the inputs
+     * marked smooth (the others get 0) */
+    void *set_derivatives;
+    const int *smooth;
+    const int *orders;
+    double *u_at;
+    double *u_before;
+    double *du;
+    double t_at;
+    double t_before;
+    int pushes;
 } Unit;
 
 typedef struct {
@@ -142,12 +156,30 @@ static void table_outputs(const Unit *unit, double time) {
     for (int k = 0; k < m; k++) unit->y[k] = row[k];
 }
 
+/* Slopes of the smooth inputs from the values of the last two communication points (a value
+ * pushed again at the same time replaces the newer one), handed to fmi2SetRealInputDerivatives. */
+static int set_input_derivatives(Unit *unit, double time) {
+    int n = unit->n_inputs;
+    if (unit->pushes == 0 || time != unit->t_at) {
+        if (unit->pushes) memcpy(unit->u_before, unit->u_at, sizeof(double) * n);
+        unit->t_before = unit->t_at;
+        unit->t_at = time;
+        unit->pushes++;
+    }
+    memcpy(unit->u_at, unit->u, sizeof(double) * n);
+    for (int j = 0; j < n; j++)
+        unit->du[j] = unit->pushes > 1 && unit->smooth[j]
+            ? (unit->u_at[j] - unit->u_before[j]) / (unit->t_at - unit->t_before) : 0.0;
+    return ((Fmi2SetRealInputDerivatives)unit->set_derivatives)(unit->component, unit->vr_in, n, unit->orders, unit->du);
+}
+
 static int push(Loop *loop, int i, double time) {
     Unit *unit = &loop->units[i];
     int status = 0;
     switch (unit->kind) {
     case UNIT_FMI2:
         if (unit->n_inputs) status = ((Fmi2SetReal)unit->set_real)(unit->component, unit->vr_in, unit->n_inputs, unit->u);
+        if (status <= 1 && unit->set_derivatives) status = set_input_derivatives(unit, time);
         break;
     case UNIT_FMI3:
         if (unit->n_inputs)

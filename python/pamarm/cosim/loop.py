@@ -12,10 +12,9 @@ import ctypes
 from functools import lru_cache
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
-from ..native import shared_library
+from ..native import generated_source, shared_library
 from .blocks import Constant, FunctionBlock, Sum, Table
 from .slaves import FmuSlave
 
@@ -40,7 +39,10 @@ class _Unit(ctypes.Structure):
                 ("n_times", ctypes.c_int), ("times", _double_p), ("values", _double_p), ("hold", ctypes.c_int),
                 ("weights", _double_p), ("function", ctypes.c_void_p),
                 ("arg", ctypes.POINTER(_double_p)), ("res", ctypes.POINTER(_double_p)),
-                ("iw", ctypes.POINTER(ctypes.c_longlong)), ("w", _double_p)]
+                ("iw", ctypes.POINTER(ctypes.c_longlong)), ("w", _double_p),
+                ("set_derivatives", ctypes.c_void_p), ("smooth", _int_p), ("orders", _int_p),
+                ("u_at", _double_p), ("u_before", _double_p), ("du", _double_p),
+                ("t_at", ctypes.c_double), ("t_before", ctypes.c_double), ("pushes", ctypes.c_int)]
 
 
 class _Failure(ctypes.Structure):
@@ -78,12 +80,6 @@ def _generated(function_text: str, name: str):
     return library, ctypes.cast(getattr(library, name), ctypes.c_void_p).value
 
 
-def _generate(function) -> str:
-    generator = ca.CodeGenerator(function.name(), {"with_header": False})
-    generator.add(function)
-    return generator.dump()
-
-
 def _pointer(array, kind):
     return array.ctypes.data_as(ctypes.POINTER(kind)) if array is not None and array.size else None
 
@@ -91,17 +87,21 @@ def _pointer(array, kind):
 class CompiledLoop:
     """The stepping loop of one run over a compiled Wiring (see Master for the semantics).
 
-    order: unit indices in sweep order; recorder: the run's Recorder (rows written in place).
+    order: unit indices in sweep order; recorder: the run's Recorder (rows written in place);
+    input_derivatives: hand FMUs that can interpolate their inputs the slopes of their inputs
+    driven by continuous FMU outputs (first-order extrapolation over the step).
     """
 
     def __init__(self, wiring, order, jacobi: bool, start_time: float, step_size: float,
-                 recorder, n_steps: int, every: int):
+                 recorder, n_steps: int, every: int, input_derivatives: bool = False):
         self.elements = wiring.elements
         self.recorder = recorder
         self._keep = []
         units = (_Unit * len(self.elements))()
         for unit, element, plan in zip(units, self.elements, wiring.plans):
             self._describe(unit, element, plan)
+            if input_derivatives:
+                self._describe_derivatives(unit, element, plan, wiring)
         self._units = units
         self._order = np.asarray(order, dtype=np.intc)
         self._feedthrough = np.asarray(wiring.feedthrough_order, dtype=np.intc)
@@ -162,7 +162,7 @@ class CompiledLoop:
         elif kind is FunctionBlock:
             unit.kind = UNIT_FUNCTION
             function = element.function
-            library, unit.function = _generated(_generate(function), function.name())
+            library, unit.function = _generated(generated_source(function.name(), [function]), function.name())
             self._keep.append(library)
             unit.arg = (_double_p * max(1, function.sz_arg()))()
             unit.res = (_double_p * max(1, function.sz_res()))()
@@ -171,6 +171,25 @@ class CompiledLoop:
             self._keep.extend([unit.arg, unit.res, unit.iw, unit.w])
         else:
             unit.kind = UNIT_PYTHON
+
+    def _describe_derivatives(self, unit, element, plan, wiring):
+        """Input-derivative buffers of an FMU that can interpolate its inputs; an input is smooth
+        when its source is a continuous output of an FMU (commands from tables are not)."""
+        call = element.input_derivatives_call() if isinstance(element, FmuSlave) else None
+        if call is None or unit.kind != UNIT_FMI2 or not element.inputs:
+            return
+        smooth = np.zeros(len(element.inputs), dtype=np.intc)
+        owners = np.repeat(np.arange(len(self.elements)), [len(e.outputs) for e in self.elements])
+        for position, source in zip(plan.positions, plan.sources):
+            owner = self.elements[owners[source]]
+            index = source - wiring.offsets[owners[source]]
+            smooth[position] = isinstance(owner, FmuSlave) and owner.continuous_outputs[index]
+        n = len(element.inputs)
+        unit.set_derivatives = call
+        unit.smooth = _pointer(self._array(smooth, np.intc), ctypes.c_int)
+        unit.orders = _pointer(self._array(np.ones(n), np.intc), ctypes.c_int)
+        for name in ("u_at", "u_before", "du"):
+            setattr(unit, name, _pointer(self._array(np.zeros(n), np.float64), ctypes.c_double))
 
     def _python_call(self, index, call, time, step_size):
         """Callback of loop.c for a unit it cannot run itself; an exception waits in `pending`."""

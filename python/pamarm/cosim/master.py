@@ -46,12 +46,14 @@ class Master:
 
     algorithm: 'jacobi' or 'gauss-seidel'; order: unit names or glob patterns for Gauss-Seidel
     (default: the order the units were added); iterate, rtol, atol, max_iterations: iterated coupling
-    (needs units that can save and restore their state).
+    (needs units that can save and restore their state); input_derivatives: FMUs that can
+    interpolate their inputs get each input's slope over the last step (fmi2SetRealInputDerivatives,
+    inputs from continuous FMU outputs only), so they see inputs extrapolated linearly over the step.
     """
 
     def __init__(self, system: System, step_size: float, algorithm: str = "gauss-seidel", *,
                  order=None, iterate: bool = False, rtol: float = 1e-6, atol: float = 1e-9,
-                 max_iterations: int = 20):
+                 max_iterations: int = 20, input_derivatives: bool = False):
         if algorithm not in ALGORITHMS:
             raise InputError("master.algorithm", algorithm, f"one of {ALGORITHMS}")
         if not step_size > 0:
@@ -64,6 +66,9 @@ class Master:
         self.order = list(order) if order is not None else None
         self.iterate = iterate
         self.rtol, self.atol, self.max_iterations = float(rtol), float(atol), int(max_iterations)
+        if not isinstance(input_derivatives, bool):
+            raise InputError("master.input_derivatives", input_derivatives, "true or false")
+        self.input_derivatives = input_derivatives
 
     def _ordered(self, wiring):
         """Unit indices in the Gauss-Seidel order; entries may be glob patterns ('chamber*'),
@@ -128,7 +133,7 @@ class Master:
             recorder.record(start_time, Y)
             self._current = (None, "setting up the compiled loop", start_time)
             loop = CompiledLoop(wiring, order, self.algorithm == "jacobi", start_time, h, recorder,
-                                n_steps, every)
+                                n_steps, every, self.input_derivatives)
             stepping = clock.perf_counter()
             if self.iterate:
                 for n in range(n_steps):

@@ -204,7 +204,8 @@ def master_for(scenario: Scenario, system: System) -> Master:
     """The master configured by the scenario's [master] table."""
     m = scenario.master
     return Master(system, m["step"], m["algorithm"], order=m["order"], iterate=m["iterate"],
-                  rtol=m["rtol"], atol=m["atol"], max_iterations=m["max_iterations"])
+                  rtol=m["rtol"], atol=m["atol"], max_iterations=m["max_iterations"],
+                  input_derivatives=m["input_derivatives"])
 
 
 def run_scenario(scenario: Scenario, out_dir=None, *, plots: bool = True, progress=None, echo=print,

@@ -130,6 +130,9 @@ class FmuSlave(Element):
         self.unit_definitions = md.unitDefinitions
         interface = md.coSimulation if self.fmi_type == "CoSimulation" else md.modelExchange
         self.can_save_state = bool(interface.canGetAndSetFMUstate)
+        self.can_interpolate_inputs = self.fmi_major == 2 and self.fmi_type == "CoSimulation" \
+            and bool(interface.canInterpolateInputs)
+        self.continuous_outputs = [v.variability in (None, "continuous") for v in outputs]
         self.start_values = self.convert_start_values(start_values or {})
         self.relative_tolerance = float(relative_tolerance)
         self.max_solver_step = float(max_solver_step)
@@ -318,6 +321,13 @@ class FmuSlave(Element):
         address = [ctypes.cast(f, ctypes.c_void_p).value for f in (self._set, self._get, self._do_step)]
         component = getattr(self._component, "value", self._component)  # c_void_p or int
         return (component, *address, self._vr_in, self._vr_out)
+
+    def input_derivatives_call(self):
+        """Address of fmi2SetRealInputDerivatives for the compiled loop, or None if the FMU
+        cannot interpolate its inputs."""
+        if not self.can_interpolate_inputs or self._solver is not None:
+            return None
+        return ctypes.cast(self._fmu._functions["fmi2SetRealInputDerivatives"], ctypes.c_void_p).value
 
     def call_failed(self, call, time, status, step_size=0.0):
         """Raise the CosimError of a failed push_inputs / step / update_outputs call (status None:

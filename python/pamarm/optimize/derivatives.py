@@ -17,25 +17,16 @@ are inexact Newton steps):
   reaches of a second or more, dropped): cheapest, but converges linearly.
 """
 
-import hashlib
-import os
-import subprocess
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError, PamarmError
+from ..errors import InputError
+from ..native import generated_source, shared_library
 from ..units import P_ATM
 
 HESSIANS = ("exact", "coupled", "static")
-
-CACHE_DIR = Path(os.environ.get("PAMARM_BUILD", Path(__file__).resolve().parents[3] / "build")) \
-    / "optimize"
-"""Compiled point derivatives, one shared library per content hash."""
-
 
 @dataclass
 class PointDerivatives:
@@ -96,22 +87,6 @@ def point_derivatives(model, scales, acceleration_scale: float = 1.0,
 
 
 def _compiled(functions):
-    """The Functions from one shared library, generated and compiled on a cache miss."""
-    generator = ca.CodeGenerator("pam_point", {"with_header": False})
-    for function in functions:
-        generator.add(function)
-    source = generator.dump()
-    digest = hashlib.sha256(source.encode()).hexdigest()[:16]
-    library = CACHE_DIR / f"pam_point_{digest}.so"
-    if not library.is_file():
-        CACHE_DIR.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=CACHE_DIR) as work:
-            c_file = Path(work) / "pam_point.c"
-            c_file.write_text(source)
-            partial = Path(work) / library.name
-            result = subprocess.run(["gcc", "-O1", "-shared", "-fPIC", str(c_file), "-o",
-                                     str(partial), "-lm"], capture_output=True, text=True)
-            if result.returncode != 0:
-                raise PamarmError(f"gcc failed on the point derivatives: {result.stderr[:300]}")
-            os.replace(partial, library)
+    """The Functions from one shared library, generated and compiled (gcc -O1) on a cache miss."""
+    library = shared_library("pam_point", generated_source("pam_point", functions), "optimize", ("-O1",))
     return [ca.external(f.name(), str(library)) for f in functions]

@@ -371,9 +371,12 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
                                        const fmi2Integer order[], const fmi2Real value[])
 {
     ENTER(MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_STEP, 0, 1);
-    (void)vr, (void)order, (void)value;
-    REQUIRE(nvr == 0, "%s: input derivatives are not supported (canInterpolateInputs=false)",
+    REQUIRE(nvr == 0 || (vr && order && value), "%s: NULL array in fmi2SetRealInputDerivatives",
             ((Instance *)c)->instance_name);
+    for (size_t i = 0; i < nvr; i++) {
+        Status status = model_set_input_derivative(c, vr[i], order[i], value[i]);
+        if (status) return leave(c, status);
+    }
     return fmi2OK;
 }
 

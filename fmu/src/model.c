@@ -56,7 +56,7 @@ Instance *model_instantiate(const char *instance_name, Interface interface,
     size_t n_values = (size_t)(2 * info->nx + info->nu + info->ny + info->np + info->nc);
     size_t n_jac = (size_t)(2 * info->nx + info->nu + info->ny);
     inst->name_copy = alloc(name_length, 1);
-    inst->x = alloc(n_values + n_jac + 1, sizeof(double));
+    inst->x = alloc(n_values + n_jac + 2 * (size_t)info->nu + 1, sizeof(double));
     inst->arg = alloc((size_t)info->sz_arg + 1, sizeof(double *));
     inst->res = alloc((size_t)info->sz_res + 1, sizeof(double *));
     inst->iw = alloc((size_t)info->sz_iw + 1, sizeof(int));
@@ -74,6 +74,9 @@ Instance *model_instantiate(const char *instance_name, Interface interface,
     inst->c = inst->p + info->np;
     inst->seed = inst->c + info->nc;
     inst->sens = inst->seed + info->nx + info->nu;
+    inst->du = inst->sens + info->nx + info->ny;
+    inst->u_ramp = inst->du + info->nu;
+    inst->u_eval = inst->u;
     inst->solver = solver_new(inst);
     if (!inst->solver) {
         model_free(inst);
@@ -102,6 +105,7 @@ void model_reset(Instance *inst)
     const ModelInfo *info = inst->info;
     memcpy(inst->x, info->x_start, sizeof(double) * (size_t)info->nx);
     memcpy(inst->u, info->u_start, sizeof(double) * (size_t)info->nu);
+    memset(inst->du, 0, sizeof(double) * (size_t)info->nu);
     memcpy(inst->p, info->p_start, sizeof(double) * (size_t)info->np);
     inst->time = 0.0;
     inst->stop_time = 0.0;
@@ -115,7 +119,7 @@ void model_reset(Instance *inst)
 void model_evaluate(Instance *inst, ModelFunction function, const double *x, double *result)
 {
     inst->arg[0] = x;
-    inst->arg[1] = inst->u;
+    inst->arg[1] = inst->u_eval;
     inst->arg[2] = inst->p;
     inst->res[0] = result;
     function(inst->arg, inst->res, inst->iw, inst->w, 0);
@@ -132,7 +136,7 @@ void model_forward(Instance *inst, const double *x, const double *seed, double *
 {
     const ModelInfo *info = inst->info;
     inst->arg[0] = x;
-    inst->arg[1] = inst->u;
+    inst->arg[1] = inst->u_eval;
     inst->arg[2] = inst->p;
     inst->arg[3] = seed;
     inst->arg[4] = seed + info->nx;
@@ -224,6 +228,29 @@ Status model_set_float64(Instance *inst, unsigned vr, double value)
     }
     inst->dirty = STALE_ALL;
     return STATUS_OK;
+}
+
+Status model_set_input_derivative(Instance *inst, unsigned vr, int order, double value)
+{
+    const ModelInfo *info = inst->info;
+    if (vr < VR_U(info) || vr >= VR_Y(info))
+        return model_error(inst, "%s: value reference %u is not an input: no input derivative",
+                           inst->instance_name, vr);
+    const char *name = info->u_names[vr - VR_U(info)];
+    if (order != 1)
+        return model_error(inst, "%s: derivative order %d of %s: only order 1 is supported",
+                           inst->instance_name, order, name);
+    if (!isfinite(value))
+        return model_error(inst, "%s: derivative of %s is %g, not finite", inst->instance_name,
+                           name, value);
+    inst->du[vr - VR_U(info)] = value;
+    return STATUS_OK;
+}
+
+void model_inputs_at(const Instance *inst, double t, double *u_t)
+{
+    const double elapsed = t - inst->time;
+    for (int i = 0; i < inst->info->nu; i++) u_t[i] = inst->u[i] + inst->du[i] * elapsed;
 }
 
 Status model_get_float64(Instance *inst, unsigned vr, double *value)
@@ -376,6 +403,7 @@ Status model_do_step(Instance *inst, double t, double h)
     if (status) return status;
     status = solver_integrate(inst, t + h);
     if (status) return status;
+    model_inputs_at(inst, t + h, inst->u);   /* the inputs continue their ramps */
     inst->time = t + h;
     inst->dirty = STALE_ALL;
     return model_update_parts(inst, STALE_CHECKS | STALE_OUTPUTS);
@@ -385,13 +413,13 @@ Snapshot *model_snapshot_new(Instance *inst)
 {
     Snapshot *s = inst->alloc(1, sizeof(Snapshot));
     if (!s) return NULL;
-    s->values = inst->alloc((size_t)(inst->info->nx + inst->info->nu + inst->info->np) +
+    s->values = inst->alloc((size_t)(inst->info->nx + 2 * inst->info->nu + inst->info->np) +
                             solver_state_size(inst) + 1, sizeof(double));
     if (!s->values) {
         inst->dealloc(s);
         return NULL;
     }
-    s->solver = s->values + inst->info->nx + inst->info->nu + inst->info->np;
+    s->solver = s->values + inst->info->nx + 2 * inst->info->nu + inst->info->np;
     return s;
 }
 
@@ -413,7 +441,8 @@ void model_snapshot_take(Instance *inst, Snapshot *s)
     s->mode = (int)inst->mode;
     memcpy(s->values, inst->x, sizeof(double) * (size_t)info->nx);
     memcpy(s->values + info->nx, inst->u, sizeof(double) * (size_t)info->nu);
-    memcpy(s->values + info->nx + info->nu, inst->p, sizeof(double) * (size_t)info->np);
+    memcpy(s->values + info->nx + info->nu, inst->du, sizeof(double) * (size_t)info->nu);
+    memcpy(s->values + info->nx + 2 * info->nu, inst->p, sizeof(double) * (size_t)info->np);
 }
 
 void model_snapshot_restore(Instance *inst, const Snapshot *s)
@@ -427,7 +456,8 @@ void model_snapshot_restore(Instance *inst, const Snapshot *s)
     inst->mode = (Mode)s->mode;
     memcpy(inst->x, s->values, sizeof(double) * (size_t)info->nx);
     memcpy(inst->u, s->values + info->nx, sizeof(double) * (size_t)info->nu);
-    memcpy(inst->p, s->values + info->nx + info->nu, sizeof(double) * (size_t)info->np);
+    memcpy(inst->du, s->values + info->nx + info->nu, sizeof(double) * (size_t)info->nu);
+    memcpy(inst->p, s->values + info->nx + 2 * info->nu, sizeof(double) * (size_t)info->np);
     inst->dirty = STALE_ALL;
 }
 
@@ -440,7 +470,7 @@ void model_snapshot_restore(Instance *inst, const Snapshot *s)
 static size_t snapshot_doubles(const Instance *inst)
 {
     const ModelInfo *info = inst->info;
-    return (size_t)(info->nx + info->nu + info->np) + solver_state_size(inst);
+    return (size_t)(info->nx + 2 * info->nu + info->np) + solver_state_size(inst);
 }
 
 size_t model_snapshot_size(const Instance *inst)

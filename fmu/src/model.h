@@ -65,7 +65,7 @@ typedef void (*LogFunction)(Instance *inst, Status status, const char *category,
 typedef struct {
     double time, stop_time, tolerance;
     int stop_time_defined, mode;
-    double *values;               /* x, u, p (nx + nu + np) */
+    double *values;               /* x, u, du, p (nx + 2 nu + np) */
     double *solver;               /* solver_state_size() doubles */
 } Snapshot;
 
@@ -82,6 +82,9 @@ struct Instance {
     double time, stop_time, tolerance;
     int stop_time_defined;
     double *x, *u, *p, *xdot, *y, *c;
+    double *du;                   /* input derivatives du/dt at the communication point (CS) */
+    double *u_ramp;               /* u + du (t - time) at a time t inside a step */
+    const double *u_eval;         /* the inputs the generated functions see: u or u_ramp */
     double *seed, *sens;          /* [dx; du] and [dx'; dy] of a forward derivative */
     int dirty;                    /* STALE_* bits: what must be recomputed */
     const double **arg;
@@ -108,7 +111,13 @@ const char *model_mode_name(Mode mode);
 /* Set/get by value reference; setting checks the mode, finiteness and min/max. */
 Status model_set_float64(Instance *inst, unsigned vr, double value);
 Status model_get_float64(Instance *inst, unsigned vr, double *value);
-/* Evaluate a generated function at the states x and the instance's inputs and parameters. */
+/* Input derivatives (FMI 2 fmi2SetRealInputDerivatives, order 1): u(t) = u + du (t - time)
+ * during the next doSteps, until set again. */
+Status model_set_input_derivative(Instance *inst, unsigned vr, int order, double value);
+/* The inputs at time t, u + du (t - time), into u_t (which may be inst->u). */
+void model_inputs_at(const Instance *inst, double t, double *u_t);
+/* Evaluate a generated function at the states x and the instance's inputs (u_eval) and
+ * parameters. */
 void model_evaluate(Instance *inst, ModelFunction function, const double *x, double *result);
 /* A function of (x, u, p, a) (res, rjac) at the states x and the accelerations a. */
 void model_evaluate_at(Instance *inst, ModelFunction function, const double *x, const double *a,

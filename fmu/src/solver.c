@@ -20,6 +20,12 @@
  * (so the next communication steps of the same length need no change). The history
  * restarts at order 1 when the states were set from outside or after an input jump.
  *
+ * Input derivatives (FMI 2 fmi2SetRealInputDerivatives): the model sees u(t) = u + du (t -
+ * t_comm) at every evaluation (inputs_at), J stays dx'/dx. A change of the inputs at the
+ * next communication point against the extrapolated u + du h (and of du) is taken by the
+ * NDF when its linearized effect on the next step is below SMALL_CHANGE of the tolerance
+ * (small_change); a larger change is a jump. Without input derivatives every change is one.
+ *
  * For the communication step right after the inputs changed (a jump in x', and a fast
  * transient of the stiff modes, that a multistep history spanning it would have to resolve
  * with tiny steps), a one-step method: linearly implicit Euler extrapolation with adaptive
@@ -58,6 +64,7 @@
 #define NDF_JACOBIAN_AGE 25
 #define MAX_GROWTH 10.0
 #define KEEP_STEP 1.2                 /* NDF step-size changes below this factor are not made */
+#define SMALL_CHANGE 0.1              /* input changes that keep the NDF history (small_change) */
 
 /* max and min of two numbers (fmax and fmin without their NaN rules, which make them
  * library calls at -O2; the solver compares finite values only). */
@@ -76,9 +83,10 @@ typedef struct {
     double ndf_order;    /* NDF order 1..MAX_ORDER */
     double equal_steps;  /* NDF steps since h or the order changed */
     double rate;         /* NDF Newton convergence rate estimate */
-    double stepped;      /* 1 when u holds the inputs of the last step */
+    double stepped;      /* 1 when u, du hold the inputs of the last step at its end */
     double r_age;        /* NDF steps since R was evaluated; < 0 = R not valid */
-    double *J, *D, *u;   /* contiguous: J (n x n), D (HISTORY x n), u (nu), then R, a: */
+    double *J, *D, *u;   /* contiguous: J (n x n), D (HISTORY x n), u (nu), then du, R, a: */
+    double *du;          /* the input derivatives of the last step (nu) */
     double *R;           /* [dr/dx dr/da] (m x (n + m)) of a model with a residual r */
     double *a;           /* the accelerations R was (is to be) evaluated at (m) */
     /* work: */
@@ -88,6 +96,7 @@ typedef struct {
     double gamma[MAX_ORDER + 2], alpha[MAX_ORDER + 2], error_const[MAX_ORDER + 2];
     int *pivots;
     int half;            /* m when J = [0 I; A B] (x = [q; q'], m = nx / 2), else 0 */
+    int ramp;            /* this step's inputs have derivatives: u(t) = u + du (t - time) */
 } Solver;
 
 #define SAVED_SCALARS 9
@@ -101,7 +110,7 @@ static size_t implicit_half(const Instance *inst)
 static size_t saved_arrays(const Instance *inst)
 {
     const size_t n = (size_t)inst->info->nx, m = implicit_half(inst);
-    return n * (n + HISTORY) + (size_t)inst->info->nu + m * (n + m + 1);
+    return n * (n + HISTORY) + 2 * (size_t)inst->info->nu + m * (n + m + 1);
 }
 
 void *solver_new(Instance *inst)
@@ -118,7 +127,8 @@ void *solver_new(Instance *inst)
     }
     s->D = s->J + n * n;
     s->u = s->D + HISTORY * n;
-    s->R = s->u + inst->info->nu;
+    s->du = s->u + inst->info->nu;
+    s->R = s->du + inst->info->nu;
     s->a = s->R + implicit_half(inst) * (n + implicit_half(inst));
     s->f = s->J + saved_arrays(inst);
     s->y = s->f + n;
@@ -309,15 +319,27 @@ static void solve(const Instance *inst, const Solver *s, int slot, double c, dou
     for (int i = 0; i < m; i++) b[i] += c * b[m + i];
 }
 
+/* Let the generated functions see the inputs at time t of the current step (the explicit
+ * time dependence of x' = f(x, u(t), p); the Jacobians stay those with respect to x). */
+static void inputs_at(Instance *inst, const Solver *s, double t)
+{
+    if (!s->ramp) return;
+    model_inputs_at(inst, t, inst->u_ramp);
+    inst->u_eval = inst->u_ramp;
+}
+
 /* ---- linearly implicit Euler extrapolation (after an input jump) ---------------------- */
 
 /* T(j, k) of the extrapolation tableau: n values each. */
 #define T(j, k) (s->table + ((j) * ROWS + (k)) * n)
 
-/* Row j of the tableau for a macro step of size h from inst->x (f = f(x) given): j + 1
- * linearly implicit Euler substeps, then the extrapolation. Returns 0, or -1 when W is
- * singular or a value is not finite. */
-static int tableau_row(Instance *inst, Solver *s, double h, int j)
+/* Row j of the tableau for a macro step of size h from inst->x at t (f = f(t, x) given): j + 1
+ * linearly implicit Euler substeps, then the extrapolation. With ramped inputs the substeps
+ * solve (I - hs J) dy = hs f + hs^2 f_t (f_t in s->psi): the method on the autonomous system
+ * (x, t) with the time column of its Jacobian (Hairer and Wanner, Sec. IV.9; without it the
+ * arm at 1e-6 needs twice the work). Returns 0, or -1 when W is singular or a value is not
+ * finite. */
+static int tableau_row(Instance *inst, Solver *s, double t, double h, int j)
 {
     const int n = inst->info->nx, steps = j + 1;
     const double hs = h / steps;
@@ -329,8 +351,13 @@ static int tableau_row(Instance *inst, Solver *s, double h, int j)
     memcpy(s->y, inst->x, sizeof(double) * (size_t)n);
     for (int m = 0; m < steps; m++) {
         if (m == 0) memcpy(s->dy, s->f, sizeof(double) * (size_t)n);
-        else model_evaluate(inst, inst->info->ode, s->y, s->dy);
+        else {
+            inputs_at(inst, s, t + m * hs);
+            model_evaluate(inst, inst->info->ode, s->y, s->dy);
+        }
         for (int i = 0; i < n; i++) s->dy[i] *= hs;
+        if (s->ramp)   /* the time column of the autonomous system's Jacobian */
+            for (int i = 0; i < n; i++) s->dy[i] += hs * hs * s->psi[i];
         solve(inst, s, j, hs, s->dy);
         for (int i = 0; i < n; i++) s->y[i] += s->dy[i];
     }
@@ -400,14 +427,20 @@ static Status extrapolation_integrate(Instance *inst, Solver *s, double t, doubl
         const int last = pieces == 1.0;
         const double h_try = (t_end - t) / pieces;
         if (!fresh) {
+            inputs_at(inst, s, t);
             model_evaluate(inst, inst->info->ode, inst->x, s->f);
             fresh = 1;
+        }
+        if (s->ramp) {   /* f_t by a difference over the macro step, into psi (NDF only) */
+            inputs_at(inst, s, t + h_try);
+            model_evaluate(inst, inst->info->ode, inst->x, s->psi);
+            for (int i = 0; i < n; i++) s->psi[i] = (s->psi[i] - s->f[i]) / h_try;
         }
         if (s->age >= EXTRAPOLATION_JACOBIAN_AGE) s->age = -1.0;
         renew_jacobian(inst, s);
         int accepted = -1, failed = 0, top = 0;   /* top: last row with an estimate */
         for (int j = 0; j <= k + 1 && j < ROWS; j++) {
-            if (tableau_row(inst, s, h_try, j)) {
+            if (tableau_row(inst, s, t, h_try, j)) {
                 failed = 1;
                 break;
             }
@@ -522,7 +555,7 @@ static void set_scale(const Instance *inst, Solver *s, const double *y)
 /* A new history at inst->x: order 1, D[1] = h f(x) (inst->xdot holds f(x)), h from the
  * size of f and of its change over a trial step (Hairer, Norsett and Wanner, Solving ODEs I,
  * Sec. II.4). */
-static void start(Instance *inst, Solver *s, double span)
+static void start(Instance *inst, Solver *s, double t, double span)
 {
     const int n = inst->info->nx;
     const double *f = inst->xdot;
@@ -530,6 +563,7 @@ static void start(Instance *inst, Solver *s, double span)
     const double d0 = norm(n, inst->x, s->scale), d1 = norm(n, f, s->scale);
     const double h0 = smaller(span, d0 < 1e-5 || d1 < 1e-5 ? 1e-6 : 0.01 * d0 / d1);
     for (int i = 0; i < n; i++) s->y[i] = inst->x[i] + h0 * f[i];
+    inputs_at(inst, s, t + h0);
     model_evaluate(inst, inst->info->ode, s->y, s->f);
     for (int i = 0; i < n; i++) s->dy[i] = (s->f[i] - f[i]) / h0;
     const double d2 = larger(d1, norm(n, s->dy, s->scale));
@@ -685,6 +719,7 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
             }
         }
         set_scale(inst, s, s->y);
+        inputs_at(inst, s, last ? t_end : t + h);
         if (singular || !newton(inst, s, order, c)) {
             if (*age > 0.0) {
                 *age = -1.0;   /* retry with a fresh Jacobian */
@@ -750,26 +785,93 @@ static Status ndf_integrate(Instance *inst, Solver *s, double t, double t_end)
     return STATUS_OK;
 }
 
+/* x' (or, with a residual, r at the accelerations s->a) at inst->x for the inputs w + dw h / 2,
+ * their mean over a step h, into result. */
+static void evaluate_inputs(Instance *inst, const Solver *s, const double *w, const double *dw,
+                            double h, double *result)
+{
+    for (int i = 0; i < inst->info->nu; i++) inst->u_ramp[i] = w[i] + 0.5 * h * dw[i];
+    inst->u_eval = inst->u_ramp;
+    if (inst->info->res) model_evaluate_at(inst, inst->info->res, inst->x, s->a, result);
+    else model_evaluate(inst, inst->info->ode, inst->x, result);
+    inst->u_eval = inst->u;
+}
+
+/* Whether changed inputs may be taken by the NDF (keeping its history, or starting one at
+ * order 1 with a step h of the whole communication step): the master's new u differs from
+ * the extrapolated u + du h_comm by a jump (and du by a change of slope) whose effect on the
+ * solution of the next NDF step, the linearized change c (I - c J)^-1 df (df: the change of
+ * x' at the inputs' mean over the step; with a residual c (M + c R_v + c^2 R_q)^-1 dr in the
+ * velocities, c times that in the positions), is below SMALL_CHANGE in the error norm: a
+ * kink in x' that small is below what the steps' error estimates control anyway, and so is
+ * the transient of the stiff modes it excites. The iteration matrix is the one the next
+ * step uses; two evaluations of x' (or r). */
+static int small_change(Instance *inst, Solver *s, double h, int order)
+{
+    const int n = inst->info->nx, m = n / 2;
+    const double c = h / s->alpha[order];
+    renew_ndf_jacobian(inst, s);
+    if (s->lu_c != c) {
+        s->lu_c = 0.0;
+        if (factor_ndf(inst, s, c)) return 0;
+        s->lu_c = c;
+    }
+    evaluate_inputs(inst, s, inst->u, inst->du, h, s->dy);
+    evaluate_inputs(inst, s, s->u, s->du, h, s->f);
+    if (inst->info->res) {
+        double *restrict dq = s->dy, *restrict dv = s->dy + m;
+        for (int i = 0; i < m; i++) dv[i] = c * (s->dy[i] - s->f[i]);
+        lu_solve(s->W + (size_t)ROWS * n * n, s->pivots + ROWS * n, m, dv);
+        for (int i = 0; i < m; i++) dq[i] = c * dv[i];
+    } else {
+        for (int i = 0; i < n; i++) s->dy[i] = c * (s->dy[i] - s->f[i]);
+        solve(inst, s, ROWS, c, s->dy);
+    }
+    for (int i = 0; i < n; i++)
+        if (!isfinite(s->dy[i])) return 0;
+    set_scale(inst, s, inst->x);
+    return norm(n, s->dy, s->scale) <= SMALL_CHANGE;
+}
+
+static Status integrate(Instance *inst, Solver *s, double t, double t_end)
+{
+    const int n = inst->info->nx;
+    const size_t nu = sizeof(double) * (size_t)inst->info->nu;
+    const int changed = s->stepped != 0.0 && (memcmp(s->u, inst->u, nu) || memcmp(s->du, inst->du, nu));
+    const int continued = s->ndf_h > 0.0 && !memcmp(s->D, inst->x, sizeof(double) * (size_t)n);
+    Status status;
+    /* both the extrapolation and a new history start from x' = f(x) */
+    if (!continued) {
+        if ((status = model_update_parts(inst, STALE_DERIVATIVES))) return status;
+        /* where a new history's (and small_change's) iteration matrix is evaluated */
+        memcpy(s->D, inst->x, sizeof(double) * (size_t)n);
+        memcpy(s->a, inst->xdot + n / 2, sizeof(double) * implicit_half(inst));
+    }
+    /* without input derivatives every change is a jump, as the inputs are then steps */
+    const int jump = changed && !(s->ramp && (continued ? small_change(inst, s, s->ndf_h, (int)s->ndf_order)
+                                                        : small_change(inst, s, t_end - t, 1)));
+    if (jump) {
+        if ((status = model_update_parts(inst, STALE_DERIVATIVES))) return status;
+        status = extrapolation_integrate(inst, s, t, t_end);
+        s->ndf_h = 0.0;   /* the history starts again after the jump */
+        return status;
+    }
+    if (!continued) start(inst, s, t, t_end - t);
+    return ndf_integrate(inst, s, t, t_end);
+}
+
 Status solver_integrate(Instance *inst, double t_end)
 {
     Solver *s = inst->solver;
-    const int n = inst->info->nx;
-    const size_t nu = sizeof(double) * (size_t)inst->info->nu;
+    const int nu = inst->info->nu;
     const double t = inst->time;
-    if (n == 0 || t_end <= t) return STATUS_OK;
-    const int jump = s->stepped != 0.0 && memcmp(s->u, inst->u, nu);
-    const int history = !jump && s->ndf_h > 0.0 && !memcmp(s->D, inst->x, sizeof(double) * (size_t)n);
-    /* both the extrapolation and a new history start from x' = f(x) */
-    Status status = history ? STATUS_OK : model_update_parts(inst, STALE_DERIVATIVES);
-    if (status) return status;
-    if (jump) {
-        status = extrapolation_integrate(inst, s, t, t_end);
-        s->ndf_h = 0.0;   /* the history starts again after the jump */
-    } else {
-        if (!history) start(inst, s, t_end - t);
-        status = ndf_integrate(inst, s, t, t_end);
-    }
-    memcpy(s->u, inst->u, nu);
+    if (inst->info->nx == 0 || t_end <= t) return STATUS_OK;
+    s->ramp = 0;
+    for (int i = 0; i < nu; i++) s->ramp |= inst->du[i] != 0.0;
+    const Status status = integrate(inst, s, t, t_end);
+    inst->u_eval = inst->u;
+    model_inputs_at(inst, t_end, s->u);   /* what the inputs will be at t_end */
+    memcpy(s->du, inst->du, sizeof(double) * (size_t)nu);
     s->stepped = 1.0;
     return status;
 }

@@ -172,6 +172,34 @@ class Component:
         y = np.array([np.array(self.outputs_fn(xi, u, p)).ravel() for xi in x])
         return x, y
 
+    def simulate_ramps(self, t_grid, u, du, x0=None, p=None, rtol=1e-10, atol=1e-12):
+        """CVODES reference with inputs linear within each interval of t_grid, as an FMI 2
+        importer hands them over with fmi2SetRealInputDerivatives: u(t) = u[k] + du[k] (t -
+        t_grid[k]) on [t_grid[k], t_grid[k + 1]] (u, du: one row per interval).
+
+        Returns the states at t_grid, shape (len(t_grid), n_x).
+        """
+        x0d, _, p0d = self.start_vectors()
+        x = x0d if x0 is None else np.asarray(x0, dtype=float)
+        p = p0d if p is None else np.asarray(p, dtype=float)
+        t_grid = np.asarray(t_grid, dtype=float)
+        # each interval on s in [0, 1]: dx/ds = h f(x, u + du h s, p), s a state with s' = 1
+        xs = ca.MX.sym("x", self.n_x + 1)
+        args = ca.MX.sym("args", 2 * self.n_u + self.n_p + 1)
+        u0, slope = args[:self.n_u], args[self.n_u:2 * self.n_u]
+        pars, h = args[2 * self.n_u:-1], args[-1]
+        rate = self.derivatives(xs[:-1], u0 + slope * h * xs[-1], pars)
+        integrator = ca.integrator("ramps", "cvodes",
+                                   {"x": xs, "p": args, "ode": ca.vertcat(h * rate, 1.0)},
+                                   0.0, 1.0, {"abstol": atol, "reltol": rtol})
+        rows = [x]
+        for k in range(len(t_grid) - 1):
+            h = t_grid[k + 1] - t_grid[k]
+            result = integrator(x0=np.append(rows[-1], 0.0),
+                                p=np.concatenate([u[k], du[k], p, [h]]))
+            rows.append(np.array(result["xf"]).ravel()[:-1])
+        return np.array(rows)
+
 
 COMPONENT_MODULES = ["pam_actuator", "arm", "pneumatics"]
 """Modules of this package that register component factories; missing ones are skipped."""

@@ -124,7 +124,8 @@ def model_description(component: Component, fmi_version: int, model_identifier: 
         files = "".join(f"\n      <File{_attributes(name=f)}/>" for f in source_files)
         lines.append(f"  <ModelExchange{_attributes(modelIdentifier=model_identifier, completedIntegratorStepNotNeeded='true', **capabilities)}>")
         lines.append(f"    <SourceFiles>{files}\n    </SourceFiles>\n  </ModelExchange>")
-        lines.append(f"  <CoSimulation{_attributes(modelIdentifier=model_identifier, canHandleVariableCommunicationStepSize='true', **capabilities)}>")
+        # canInterpolateInputs: fmi2SetRealInputDerivatives of order 1 (fmu/src/model.c)
+        lines.append(f"  <CoSimulation{_attributes(modelIdentifier=model_identifier, canHandleVariableCommunicationStepSize='true', canInterpolateInputs='true', **capabilities)}>")
         lines.append(f"    <SourceFiles>{files}\n    </SourceFiles>\n  </CoSimulation>")
     else:
         capabilities = dict(canGetAndSetFMUState="true", canSerializeFMUState="true",

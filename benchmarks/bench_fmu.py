@@ -5,7 +5,9 @@ Three ways to run the same model: the FMU through fmpy's raw ctypes calls, the C
 model as a CasADi Function called from Python. Prints a table, the real-time factor of
 the arm's default scenario (2 s of simulated time, communication step 10 ms) and of a run
 with 1 ms communication steps and pressures changing every step at solver_tolerance 1e-3 to
-1e-7, and the C doStep of the pneumatic FMUs at 1 ms with inputs held and changing.
+1e-7, the C doStep of the pneumatic FMUs at 1 ms with inputs held and changing, and with the
+changing inputs handed over with input derivatives (fmi2SetRealInputDerivatives, du the
+backward difference) against without: time and error against CVODES (docs/fmu.md).
 Run: .venv/bin/python benchmarks/bench_fmu.py
 """
 
@@ -17,12 +19,14 @@ import zipfile
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 from fmpy import read_model_description
 
 from pamarm.components import create_component
 from pamarm.fmu import build_fmu
 from pamarm.fmu.build import BIG_SOURCE, VECTORIZE
 from pamarm.fmu.check import OpenFmu
+from pamarm.fmu.codegen import UNIT_SCALES
 
 C_LOOP = r"""
 #include <stdio.h>
@@ -37,22 +41,24 @@ static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t);
 int main(int argc, char **argv)
 {
     double h = atof(argv[1]), stop = atof(argv[2]);
-    int repeats = atoi(argv[3]), varying = atoi(argv[4]);
+    int repeats = atoi(argv[3]), varying = atoi(argv[4]), derivatives = atoi(argv[5]);
     const ModelInfo *info = &pamarm_model_info;
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     double best = 1e300;
     for (int r = 0; r < repeats; r++) {
         fmi2Component c = fmi2Instantiate("b", fmi2CoSimulation, pamarm_model_info.token, "",
                                           &callbacks, fmi2False, fmi2False);
-        if (argc > 5) {   /* solver_tolerance, the last value reference */
+        if (argc > 6) {   /* solver_tolerance, the last value reference */
             fmi2ValueReference vr = VR_TOL(info);
-            double tolerance = atof(argv[5]);
+            double tolerance = atof(argv[6]);
             fmi2SetReal(c, &vr, 1, &tolerance);
         }
         fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0);
         fmi2EnterInitializationMode(c);
         fmi2ExitInitializationMode(c);
         int n = (int)(stop / h + 0.5);
+        double previous[512];
+        const fmi2Integer first_order[512] = {[0 ... 511] = 1};
         double t0 = now();
         for (int k = 0; k < n; k++) {
             /* changing inputs at 0.5 Hz: varying 1 swings every input but the last (the arm's
@@ -63,6 +69,10 @@ int main(int argc, char **argv)
                 double v = varying == 1 ? info->u_start[j] + 1e5 * swing
                          : info->u_start[j] * (1.0 + 0.05 * swing) + (info->u_start[j] == 0.0) * 0.05 * swing;
                 fmi2SetReal(c, &vr, 1, &v);
+                /* derivatives 1: du as the master sets it, the backward difference */
+                double slope = k ? (v - previous[j]) / h : 0.0;
+                previous[j] = v;
+                if (derivatives) fmi2SetRealInputDerivatives(c, &vr, 1, first_order, &slope);
             }
             if (fmi2DoStep(c, k * h, h, fmi2True) != fmi2OK) return 1;
         }
@@ -115,12 +125,14 @@ def c_loop(path: Path) -> Path:
 
 
 def c_floor(path: Path, step: float, stop: float, varying: int = 0,
-            tolerance: float | None = None) -> dict:
+            tolerance: float | None = None, derivatives: bool = False) -> dict:
     """Microseconds per doStep from C (inputs held, or changing every step: varying 1 the
-    arm's pressures by 1 bar, varying 2 every input by 5 %) and per generated-model
-    evaluation; tolerance sets solver_tolerance (default: the FMU's)."""
+    arm's pressures by 1 bar, varying 2 every input by 5 %, both as 0.5 Hz sines; with
+    derivatives their backward differences set by fmi2SetRealInputDerivatives) and per
+    generated-model evaluation; tolerance sets solver_tolerance (default: the FMU's)."""
     extra = [] if tolerance is None else [repr(tolerance)]
-    output = subprocess.run([str(c_loop(path)), str(step), str(stop), "3", str(int(varying)), *extra],
+    output = subprocess.run([str(c_loop(path)), str(step), str(stop), "3", str(int(varying)),
+                             str(int(derivatives)), *extra],
                             check=True, capture_output=True, text=True).stdout
     return json.loads(output)
 
@@ -140,6 +152,49 @@ def fmpy_raw(path: Path, step: float, stop: float, repeats: int = 3,
         best = min(best, (time.perf_counter() - started) / n)
         instance.free()
     return best * 1e6
+
+
+def sine_inputs(component, step: float, stop: float, varying: int):
+    """The C loop's changing inputs at the communication points (varying 1 or 2, see
+    c_floor) and their backward differences, the du a master sets."""
+    _, u0, _ = component.start_vectors()
+    k = np.arange(int(round(stop / step)))[:, None]
+    swing = np.sin(np.pi * k * step + np.arange(component.n_u))
+    if varying == 1:
+        u = np.where(np.arange(component.n_u) < component.n_u - 1, u0 + 1e5 * swing, u0)
+    else:
+        u = u0 * (1.0 + 0.05 * swing) + (u0 == 0.0) * 0.05 * swing
+    return u, np.vstack([np.zeros(component.n_u), np.diff(u, axis=0) / step])
+
+
+def ramp_references(component, u, du, step: float) -> dict:
+    """CVODES (rtol 1e-11) with the inputs held over each step and with the ramps."""
+    t = np.arange(len(u) + 1) * step
+    return {derivatives: component.simulate_ramps(t, u, du if derivatives else 0.0 * du,
+                                                  rtol=1e-11, atol=1e-13)
+            for derivatives in (False, True)}
+
+
+def ramp_error(path: Path, component, u, du, step: float, tolerance: float,
+               derivatives: bool, reference: np.ndarray) -> float:
+    """Max over time and states of |x - x_CVODES| / max |x_CVODES| (floored at the unit's
+    nominal size) for the FMU driven through fmpy by the inputs u, with their derivatives du
+    set or not."""
+    names = [v.name for v in component.states]
+    instance = OpenFmu(path)
+    instance.initialize(start_values={"solver_tolerance": tolerance})
+    vrs = [instance.vr[v.name] for v in component.inputs]
+    rows = [instance.get(*names)]
+    for k in range(len(u)):
+        instance.fmu.setReal(vrs, list(u[k]))
+        if derivatives:
+            instance.fmu.setRealInputDerivatives(vrs, [1] * len(vrs), list(du[k]))
+        instance.fmu.doStep(k * step, step)
+        rows.append(instance.get(*names))
+    instance.free()
+    floor = np.array([UNIT_SCALES.get(v.unit, 1.0) for v in component.states])
+    scale = np.maximum(np.max(np.abs(reference), axis=0), floor)
+    return float(np.max(np.abs(np.array(rows) - reference) / scale))
 
 
 def casadi_python(component, step: float, stop: float) -> dict:
@@ -202,7 +257,24 @@ def main():
         path = build_fmu(name, 2)
         held = c_floor(path, 1e-3, 3.0)["do_step"]
         changing = c_floor(path, 1e-3, 3.0, varying=2)["do_step"]
-        print(f"  {name:20s} inputs held {held:.2f} us, inputs changing every step {changing:.2f} us")
+        ramped = c_floor(path, 1e-3, 3.0, varying=2, derivatives=True)["do_step"]
+        print(f"  {name:20s} inputs held {held:.2f} us, inputs changing every step {changing:.2f} us, "
+              f"with input derivatives {ramped:.2f} us")
+    print("input derivatives (1 ms steps, du the backward difference), C doStep us without / with, "
+          "error against CVODES (1 s) without / with:")
+    for name, varying, values in (("arm", 1, (1e-3, 1e-4, 1e-5, 1e-6)),
+                                  ("proportional_valve", 2, (1e-6,)), ("pam_chamber", 2, (1e-6,)),
+                                  ("regulated_supply", 2, (1e-6,))):
+        path, component = build_fmu(name, 2), create_component(name)
+        u, du = sine_inputs(component, 1e-3, 1.0, varying)
+        references = ramp_references(component, u, du, 1e-3)
+        for value in values:
+            plain = c_floor(path, 1e-3, 3.0, varying=varying, tolerance=value)["do_step"]
+            ramped = c_floor(path, 1e-3, 3.0, varying=varying, tolerance=value, derivatives=True)["do_step"]
+            errors = [ramp_error(path, component, u, du, 1e-3, value, d, references[d])
+                      for d in (False, True)]
+            print(f"  {name:20s} {value:5.0e}: {plain:6.2f} / {ramped:6.2f} us, "
+                  f"error {errors[0]:.1e} / {errors[1]:.1e}")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""1,000 instantiate/free cycles (with steps, FMU states and refused inputs) leak nothing
+"""1,000 instantiate/free cycles (with steps, ramped inputs, FMU states and refused inputs) leak nothing
 under valgrind memcheck, for FMI 2 and FMI 3. The harness is compiled here and loads
 the FMU's shared library with dlopen, as an importer does."""
 
@@ -40,7 +40,7 @@ int main(int argc, char **argv)
     LOAD(fmi2EnterInitializationMode); LOAD(fmi2ExitInitializationMode); LOAD(fmi2DoStep);
     LOAD(fmi2GetFMUstate); LOAD(fmi2FreeFMUstate); LOAD(fmi2SerializedFMUstateSize);
     LOAD(fmi2SerializeFMUstate); LOAD(fmi2DeSerializeFMUstate); LOAD(fmi2SetFMUstate);
-    LOAD(fmi2SetReal); LOAD(fmi2Reset);
+    LOAD(fmi2SetReal); LOAD(fmi2Reset); LOAD(fmi2SetRealInputDerivatives);
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     for (int k = 0; k < cycles; k++) {
         fmi2Component c = fmi2Instantiate("m", k % 2 ? fmi2ModelExchange : fmi2CoSimulation,
@@ -53,6 +53,14 @@ int main(int argc, char **argv)
         fmi2SetReal(c, &input, 1, &good);
         fmi2ExitInitializationMode(c);
         if (k % 2 == 0 && fmi2DoStep(c, 0.0, 1e-4, fmi2True) != fmi2OK) return 5;
+        if (k % 2 == 0) {   /* a ramped input, then a value just off its extrapolation */
+            const fmi2Integer first = 1;
+            double slope = 1e5, next = good + 1e5 * 1e-4 + 1.0;
+            if (fmi2SetRealInputDerivatives(c, &input, 1, &first, &slope) != fmi2OK) return 7;
+            if (fmi2DoStep(c, 1e-4, 1e-4, fmi2True) != fmi2OK) return 7;
+            fmi2SetReal(c, &input, 1, &next);
+            if (fmi2DoStep(c, 2e-4, 1e-4, fmi2True) != fmi2OK) return 7;
+        }
         fmi2FMUstate state = NULL, copy = NULL;
         size_t size = 0;
         fmi2GetFMUstate(c, &state);

@@ -103,3 +103,33 @@ def test_failing_scenario_run_writes_the_results_up_to_the_failure_marked_incomp
         assert frame.attrs["complete"] is False and "chamber" in frame.attrs["error"]
         assert 0.2 <= frame["time"].iloc[-1] <= caught.value.time + 1e-9
         assert frame["chamber.p_gauge"].max() > 3e5  # the filling before the failure is kept
+
+
+def test_input_derivatives_into_the_arm_bring_the_three_section_cosimulation_closer_to_the_monolithic_arm():
+    """three_section_motions over 3 s (PAM 7 fills from 0.5 s, PAM 4 from 1.5 s) at 1 ms against
+    ActuatedArm integrated with the same valve commands: with the chamber pressures handed to the
+    arm FMU with their slopes (fmi2SetRealInputDerivatives) the PAM lengths follow the monolithic
+    system more closely (measured 3.3e-2 -> 5.2e-3 relative, pressures 1.7e-2 -> 9.4e-3)."""
+    horizon = 3.0
+    scenario = load_scenario(SCENARIOS / "three_section_motions.toml")
+    description = next(c for c in scenario.components if c.name == "arm").build
+    plant = ActuatedArm(ArmModel(default_arm(3), damping=description["damping"], buckling=True),
+                        supply_pressure=653.325e3)
+    errors, reference = {}, None
+    for derivatives in (False, ["arm"]):
+        _, variant = scenario.override({"master.input_derivatives": derivatives}).variants()[0]
+        variant.master.update(output_interval=None)
+        frame = master_for(variant, build_system(variant, fmu_paths(variant))).run(
+            horizon, signals=["commands.y*", "arm.q[*", "chamber*.p"]).frame
+        if reference is None:
+            commands = frame[[f"commands.y{k}" for k in range(1, 10)]].to_numpy()[:-1]
+            x0 = np.concatenate([np.zeros(18), np.full(9, P_ATM), np.zeros(9)])
+            reference = plant.simulate(x0, commands, variant.master["step"])
+        q = frame[[f"arm.q[{k}]" for k in range(1, 10)]].to_numpy()
+        p = frame[[f"chamber{k}.p" for k in range(1, 10)]].to_numpy()
+        errors[bool(derivatives)] = (np.max(np.abs(q - reference[:, :9])) / np.max(np.abs(reference[:, :9])),
+                                     np.max(np.abs(p - reference[:, 18:27])) / np.max(reference[:, 18:27] - P_ATM))
+    assert np.max(np.abs(reference[:, :9])) > 0.01  # the arm moved
+    assert errors[True][0] < 0.5 * errors[False][0]
+    assert errors[True][1] < errors[False][1]
+    assert errors[True][0] < 0.01 and errors[True][1] < 0.02

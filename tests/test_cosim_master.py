@@ -316,6 +316,10 @@ def test_master_settings_are_validated():
         Master(loop_system(), 0.01, order=["a", "c"]).run(0.1)
     with pytest.raises(InputError, match="master.order.*at most once"):
         Master(loop_system(), 0.01, order=["a", "*"]).run(0.1)
+    with pytest.raises(InputError, match="master.input_derivatives='yes'"):
+        Master(loop_system(), 0.01, input_derivatives="yes")
+    with pytest.raises(InputError, match="master.input_derivatives='arm'.*matching one of"):
+        Master(loop_system(), 0.01, input_derivatives=["arm"]).run(0.1)
 
 
 def test_gauss_seidel_order_patterns_put_unlisted_units_first():

@@ -222,7 +222,7 @@ def _parse_master(source, table):
         "start_time": _quantity_seconds(source, "master.start_time", table.get("start_time", 0.0),
                                         allow_zero=True),
         "iterate": _bool(source, "master.iterate", table.get("iterate", False)),
-        "input_derivatives": _bool(source, "master.input_derivatives", table.get("input_derivatives", False)),
+        "input_derivatives": table.get("input_derivatives", False),
         "order": table.get("order"),
         "output_interval": (None if "output_interval" not in table else
                             _quantity_seconds(source, "master.output_interval", table["output_interval"])),
@@ -239,6 +239,9 @@ def _parse_master(source, table):
     if result["order"] is not None and (not isinstance(result["order"], list)
                                         or not all(isinstance(n, str) for n in result["order"])):
         raise ScenarioError(source, "master.order", result["order"], "a list of unit names")
+    derivatives = result["input_derivatives"]
+    if not isinstance(derivatives, bool) and not (isinstance(derivatives, list) and all(isinstance(n, str) for n in derivatives)):
+        raise ScenarioError(source, "master.input_derivatives", derivatives, "true, false or a list of unit names")
     if result["stop_time"] <= result["start_time"]:
         raise ScenarioError(source, "master.stop_time", table["stop_time"], "a time after start_time")
     return result

@@ -88,19 +88,19 @@ class CompiledLoop:
     """The stepping loop of one run over a compiled Wiring (see Master for the semantics).
 
     order: unit indices in sweep order; recorder: the run's Recorder (rows written in place);
-    input_derivatives: hand FMUs that can interpolate their inputs the slopes of their inputs
-    driven by continuous FMU outputs (first-order extrapolation over the step).
+    derivative_units: indices of the units whose FMUs, if they can interpolate their inputs, get the
+    slopes of their inputs driven by continuous FMU outputs (first-order extrapolation over the step).
     """
 
     def __init__(self, wiring, order, jacobi: bool, start_time: float, step_size: float,
-                 recorder, n_steps: int, every: int, input_derivatives: bool = False):
+                 recorder, n_steps: int, every: int, derivative_units=()):
         self.elements = wiring.elements
         self.recorder = recorder
         self._keep = []
         units = (_Unit * len(self.elements))()
-        for unit, element, plan in zip(units, self.elements, wiring.plans):
+        for i, (unit, element, plan) in enumerate(zip(units, self.elements, wiring.plans)):
             self._describe(unit, element, plan)
-            if input_derivatives:
+            if i in derivative_units:
                 self._describe_derivatives(unit, element, plan, wiring)
         self._units = units
         self._order = np.asarray(order, dtype=np.intc)

@@ -46,14 +46,15 @@ class Master:
 
     algorithm: 'jacobi' or 'gauss-seidel'; order: unit names or glob patterns for Gauss-Seidel
     (default: the order the units were added); iterate, rtol, atol, max_iterations: iterated coupling
-    (needs units that can save and restore their state); input_derivatives: FMUs that can
-    interpolate their inputs get each input's slope over the last step (fmi2SetRealInputDerivatives,
-    inputs from continuous FMU outputs only), so they see inputs extrapolated linearly over the step.
+    (needs units that can save and restore their state); input_derivatives: True (every unit) or
+    unit names or patterns whose FMUs, if they can interpolate their inputs, get each input's slope
+    over the last step (fmi2SetRealInputDerivatives, inputs from continuous FMU outputs only), so they
+    see their inputs extrapolated linearly over the step.
     """
 
     def __init__(self, system: System, step_size: float, algorithm: str = "gauss-seidel", *,
                  order=None, iterate: bool = False, rtol: float = 1e-6, atol: float = 1e-9,
-                 max_iterations: int = 20, input_derivatives: bool = False):
+                 max_iterations: int = 20, input_derivatives=False):
         if algorithm not in ALGORITHMS:
             raise InputError("master.algorithm", algorithm, f"one of {ALGORITHMS}")
         if not step_size > 0:
@@ -66,9 +67,30 @@ class Master:
         self.order = list(order) if order is not None else None
         self.iterate = iterate
         self.rtol, self.atol, self.max_iterations = float(rtol), float(atol), int(max_iterations)
-        if not isinstance(input_derivatives, bool):
-            raise InputError("master.input_derivatives", input_derivatives, "true or false")
-        self.input_derivatives = input_derivatives
+        names_given = isinstance(input_derivatives, (list, tuple)) and all(isinstance(n, str) for n in input_derivatives)
+        if not (isinstance(input_derivatives, bool) or names_given):
+            raise InputError("master.input_derivatives", input_derivatives, "true, false or a list of unit names")
+        self.input_derivatives = input_derivatives if isinstance(input_derivatives, bool) else list(input_derivatives)
+
+    @staticmethod
+    def _expand(field, entries, names):
+        """Unit names matching the entries (names or glob patterns), each unit once."""
+        expanded = []
+        for entry in entries:
+            hits = [n for n in names if fnmatch.fnmatchcase(n, entry)]
+            if not hits:
+                raise InputError(field, entry, f"a unit name or pattern matching one of {names}")
+            expanded.extend(hits)
+        if len(set(expanded)) != len(expanded):
+            raise InputError(field, entries, f"each unit at most once: {names}")
+        return expanded
+
+    def _derivative_units(self, wiring):
+        """Indices of the units that get input derivatives."""
+        names = [e.name for e in wiring.elements]
+        if isinstance(self.input_derivatives, bool):
+            return set(range(len(names))) if self.input_derivatives else set()
+        return {names.index(n) for n in self._expand("master.input_derivatives", self.input_derivatives, names)}
 
     def _ordered(self, wiring):
         """Unit indices in the Gauss-Seidel order; entries may be glob patterns ('chamber*'),
@@ -77,14 +99,7 @@ class Master:
         if self.order is None:
             return list(range(len(wiring.elements)))
         names = [e.name for e in wiring.elements]
-        expanded = []
-        for entry in self.order:
-            hits = [n for n in names if fnmatch.fnmatchcase(n, entry)]
-            if not hits:
-                raise InputError("master.order", entry, f"a unit name or pattern matching one of {names}")
-            expanded.extend(hits)
-        if len(set(expanded)) != len(expanded):
-            raise InputError("master.order", self.order, f"each unit at most once: {names}")
+        expanded = self._expand("master.order", self.order, names)
         return [names.index(n) for n in names if n not in expanded] + [names.index(n) for n in expanded]
 
     def run(self, stop_time: float, start_time: float = 0.0, *, output_interval: float | None = None,
@@ -113,6 +128,7 @@ class Master:
         recorder = Recorder(wiring.signal_names, wiring.signal_units,
                             select_signals(wiring.signal_names, signals), n_steps // every + 2)
         order = self._ordered(wiring)
+        derivative_units = self._derivative_units(wiring)
         bar = None
         if progress or (progress is None and n_steps >= 20000):
             from tqdm import tqdm
@@ -133,7 +149,7 @@ class Master:
             recorder.record(start_time, Y)
             self._current = (None, "setting up the compiled loop", start_time)
             loop = CompiledLoop(wiring, order, self.algorithm == "jacobi", start_time, h, recorder,
-                                n_steps, every, self.input_derivatives)
+                                n_steps, every, derivative_units)
             stepping = clock.perf_counter()
             if self.iterate:
                 for n in range(n_steps):

@@ -24,7 +24,8 @@
  * t_comm) at every evaluation (inputs_at), J stays dx'/dx. A change of the inputs at the
  * next communication point against the extrapolated u + du h (and of du) is taken by the
  * NDF when its linearized effect on the next step is below SMALL_CHANGE of the tolerance
- * (small_change); a larger change is a jump. Without input derivatives every change is one.
+ * (small_change), its kink in x' moved into the history (move_kink); a larger change is a
+ * jump. Without input derivatives every change is one.
  *
  * For the communication step right after the inputs changed (a jump in x', and a fast
  * transient of the stiff modes, that a multistep history spanning it would have to resolve
@@ -805,7 +806,7 @@ static void evaluate_inputs(Instance *inst, const Solver *s, const double *w, co
  * velocities, c times that in the positions), is below SMALL_CHANGE in the error norm: a
  * kink in x' that small is below what the steps' error estimates control anyway, and so is
  * the transient of the stiff modes it excites. The iteration matrix is the one the next
- * step uses; two evaluations of x' (or r). */
+ * step uses; two evaluations of x' (or r). Leaves the change in s->dy (for move_kink). */
 static int small_change(Instance *inst, Solver *s, double h, int order)
 {
     const int n = inst->info->nx, m = n / 2;
@@ -833,6 +834,22 @@ static int small_change(Instance *inst, Solver *s, double h, int order)
     return norm(n, s->dy, s->scale) <= SMALL_CHANGE;
 }
 
+/* Move the kink of a small input change into the history: x' changes at the communication
+ * point by dx' = (the change small_change left in s->dy) / c (the velocity rows with a
+ * residual, x' = [v; a]), so the history's interpolant continues as p(t) + (t - t_comm) dx',
+ * whose differences change in D[1] only: D[1] += h dx' = alpha_k s->dy. (Without it the
+ * chamber's and supply's errors at 1e-6 were 3-4x larger.) */
+static void move_kink(const Instance *inst, Solver *s)
+{
+    const int n = inst->info->nx, m = (int)implicit_half(inst);
+    const double alpha = s->alpha[(int)s->ndf_order];
+    double *restrict first = s->D + n;
+    if (m)
+        for (int i = 0; i < m; i++) first[m + i] -= alpha * s->dy[m + i];   /* dr = -M da */
+    else
+        for (int i = 0; i < n; i++) first[i] += alpha * s->dy[i];
+}
+
 static Status integrate(Instance *inst, Solver *s, double t, double t_end)
 {
     const int n = inst->info->nx;
@@ -848,8 +865,10 @@ static Status integrate(Instance *inst, Solver *s, double t, double t_end)
         memcpy(s->a, inst->xdot + n / 2, sizeof(double) * implicit_half(inst));
     }
     /* without input derivatives every change is a jump, as the inputs are then steps */
-    const int jump = changed && !(s->ramp && (continued ? small_change(inst, s, s->ndf_h, (int)s->ndf_order)
-                                                        : small_change(inst, s, t_end - t, 1)));
+    const int small = changed && s->ramp && (continued ? small_change(inst, s, s->ndf_h, (int)s->ndf_order)
+                                                       : small_change(inst, s, t_end - t, 1));
+    const int jump = changed && !small;
+    if (small && continued) move_kink(inst, s);
     if (jump) {
         if ((status = model_update_parts(inst, STALE_DERIVATIVES))) return status;
         status = extrapolation_integrate(inst, s, t, t_end);

@@ -432,7 +432,7 @@ static Status extrapolation_integrate(Instance *inst, Solver *s, double t, doubl
             model_evaluate(inst, inst->info->ode, inst->x, s->f);
             fresh = 1;
         }
-        if (s->ramp) {   /* f_t by a difference over the macro step, into psi (NDF only) */
+        if (s->ramp) {   /* f_t by a difference over the macro step, into the NDF work psi */
             inputs_at(inst, s, t + h_try);
             model_evaluate(inst, inst->info->ode, inst->x, s->psi);
             for (int i = 0; i < n; i++) s->psi[i] = (s->psi[i] - s->f[i]) / h_try;

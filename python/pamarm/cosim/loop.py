@@ -97,6 +97,8 @@ class CompiledLoop:
         self.elements = wiring.elements
         self.recorder = recorder
         self._keep = []
+        self._owners = np.repeat(np.arange(len(self.elements)), [len(e.outputs) for e in self.elements])
+        """The unit that writes each signal."""
         units = (_Unit * len(self.elements))()
         for i, (unit, element, plan) in enumerate(zip(units, self.elements, wiring.plans)):
             self._describe(unit, element, plan)
@@ -179,10 +181,9 @@ class CompiledLoop:
         if call is None or unit.kind != UNIT_FMI2 or not element.inputs:
             return
         smooth = np.zeros(len(element.inputs), dtype=np.intc)
-        owners = np.repeat(np.arange(len(self.elements)), [len(e.outputs) for e in self.elements])
         for position, source in zip(plan.positions, plan.sources):
-            owner = self.elements[owners[source]]
-            index = source - wiring.offsets[owners[source]]
+            owner = self.elements[self._owners[source]]
+            index = source - wiring.offsets[self._owners[source]]
             smooth[position] = isinstance(owner, FmuSlave) and owner.continuous_outputs[index]
         n = len(element.inputs)
         unit.set_derivatives = call
@@ -221,9 +222,7 @@ class CompiledLoop:
     def run(self, first: int, last: int) -> None:
         """Steps first .. last - 1: sweep, feedthrough pass, output rows into the recorder."""
         recorder = self.recorder
-        needed = recorder.count + (last - first) + 1
-        if recorder.rows.shape[0] < needed:
-            recorder.rows = np.concatenate([recorder.rows, np.empty((needed, recorder.rows.shape[1]))])
+        recorder.reserve(last - first + 1)
         loop = self._loop
         loop.rows = _pointer(recorder.rows, ctypes.c_double)
         loop.capacity = recorder.rows.shape[0]

@@ -41,10 +41,16 @@ class Recorder:
         self.complete = True
         self.error = ""
 
+    def reserve(self, rows: int) -> None:
+        """Make room for `rows` more rows (the buffer at least doubles when it grows)."""
+        needed = self.count + rows
+        if needed > self.rows.shape[0]:
+            extra = max(needed - self.rows.shape[0], self.rows.shape[0])
+            self.rows = np.concatenate([self.rows, np.empty((extra, self.rows.shape[1]))])
+
     def record(self, time: float, signals: np.ndarray) -> None:
         """Append one row; grows the buffer if the run needs more rows than planned."""
-        if self.count == self.rows.shape[0]:
-            self.rows = np.concatenate([self.rows, np.empty_like(self.rows)])
+        self.reserve(1)
         row = self.rows[self.count]
         row[0] = time
         np.take(signals, self.selection, out=row[1:])

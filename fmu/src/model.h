@@ -24,6 +24,8 @@ typedef struct {
     int nx, nu, ny, np, nc;
     const double *x_start, *u_start, *p_start;
     const double *x_nominal;
+    const int *u_drives_x;        /* per input: 1 when x' depends on it (structurally) */
+    int affine;                   /* 1 when x' = A(u, p) x + b(u, p) (dx'/dx free of x) */
     const double *u_min, *u_max, *p_min, *p_max;   /* -HUGE_VAL/HUGE_VAL where unbounded */
     const char *const *x_names, *const *u_names, *const *y_names, *const *p_names;
     const char *const *check_messages;

@@ -40,6 +40,11 @@
  * lowest_target(rtol). The LU factors of each row's I - h J are kept while J and h do not
  * change.
  *
+ * A model affine in its states (x' = A(u, p) x + b(u, p), ModelInfo.affine: the pneumatic
+ * capacities and valves) whose inputs are held over the step takes none of these: its step is
+ * exact, x + h phi1(h A) f(x) (affine_step). Only changes of the inputs that x' depends on
+ * (ModelInfo.u_drives_x) count as changes.
+ *
  * Both are W-methods in their Jacobian (the generated dense pamarm_jac, or pamarm_rjac for
  * R): it is kept while the steps succeed and renewed after a failure or NDF_JACOBIAN_AGE /
  * EXTRAPOLATION_JACOBIAN_AGE accepted steps. When J = [0 I; A B] (x = [q; q'], as in the
@@ -502,6 +507,106 @@ static Status extrapolation_integrate(Instance *inst, Solver *s, double t, doubl
     return STATUS_OK;
 }
 
+/* ---- exact steps of a model affine in its states (inputs held) ------------------------ */
+
+#define VECTOR_NORM 2.0      /* up to this |B|_1 exp(B) e_n is summed on a vector */
+#define SQUARED_NORM 0.25    /* above it, B is scaled to this norm and exp(B) squared */
+
+/* C = A B for column-major k x k matrices. */
+static void multiply(int k, const double *restrict A, const double *restrict B, double *restrict C)
+{
+    for (int j = 0; j < k; j++) {
+        double *restrict cj = C + j * k;
+        for (int i = 0; i < k; i++) cj[i] = 0.0;
+        for (int l = 0; l < k; l++) {
+            const double b = B[j * k + l];
+            const double *restrict al = A + l * k;
+            for (int i = 0; i < k; i++) cj[i] += al[i] * b;
+        }
+    }
+}
+
+/* Degree d of the Taylor polynomial of exp at |B|_1 = size whose remainder bound
+ * size^(d + 1) / (d + 1)! e^size (relative) is below 1e-17. */
+static int taylor_degree(double size)
+{
+    double remainder = size * exp(size);
+    int degree = 0;
+    while (remainder > 1e-17 && degree < 60) {
+        degree++;
+        remainder *= size / (degree + 1);
+    }
+    return degree;
+}
+
+/* x(t + h) = x + h phi1(h A) f(x) for x' = A x + b (A, b constant while the inputs are held):
+ * sigma times the last column of exp(B), B = [h A, h f / sigma; 0 0] (Higham, Functions of
+ * Matrices, 2008, Sec. 10.7.4), by its Taylor series, with scaling and squaring when |h A| >
+ * VECTOR_NORM. inst->xdot holds f(x); the work matrices (3 (n + 1)^2 doubles) are the
+ * extrapolation's W and tableau, which follow each other. */
+static Status affine_step(Instance *inst, Solver *s, double h)
+{
+    const int n = inst->info->nx, k = n + 1;
+    double *restrict B = s->W, *restrict E = B + k * k, *restrict work = E + k * k;
+    model_evaluate(inst, inst->info->jac, inst->x, s->J);
+    s->age = -1.0;   /* J holds at this step's inputs only */
+    forget_factors(s);
+    double size = 0.0, column = 0.0;   /* 1-norms of h A and of h f */
+    for (int j = 0; j < n; j++) {
+        double sum = 0.0;
+        for (int i = 0; i < n; i++) sum += fabs(h * s->J[j * n + i]);
+        size = larger(size, sum);
+        column += fabs(h * inst->xdot[j]);
+    }
+    if (!isfinite(size) || !isfinite(column))
+        return model_error(inst, "%s: x' or its Jacobian is not finite at t=%g",
+                           inst->instance_name, inst->time);
+    if (column == 0.0) return STATUS_OK;   /* at rest: x' = 0 stays 0 */
+    const int squarings = size > VECTOR_NORM ? (int)ceil(log2(size / SQUARED_NORM)) : 0;
+    const double scale = ldexp(h, -squarings), norm_B = ldexp(size, -squarings);
+    const double sigma = column > 0.0 ? column / larger(norm_B, SQUARED_NORM) : 1.0;
+    for (int j = 0; j < n; j++) {
+        for (int i = 0; i < n; i++) B[j * k + i] = scale * s->J[j * n + i];
+        B[j * k + n] = 0.0;
+    }
+    for (int i = 0; i < n; i++) B[n * k + i] = scale * inst->xdot[i] / sigma;
+    B[n * k + n] = 0.0;
+    const int degree = taylor_degree(larger(norm_B, SQUARED_NORM));
+    const double *result;
+    if (!squarings) {   /* exp(B) e_n = e_n + B (e_n + B / 2 (e_n + ...)) by Horner on a vector */
+        double *v = E, *w = work;
+        for (int i = 0; i < k; i++) v[i] = i == n;
+        for (int d = degree; d >= 1; d--) {
+            for (int i = 0; i < k; i++) w[i] = i == n;
+            for (int j = 0; j < k; j++) {
+                const double vj = v[j] / d;
+                for (int i = 0; i < n; i++) w[i] += B[j * k + i] * vj;
+            }
+            double *swap = v;
+            v = w;
+            w = swap;
+        }
+        result = v;
+    } else {   /* exp(B) = I + B (I + B / 2 (I + ...)) on matrices, squared */
+        for (int i = 0; i < k * k; i++) E[i] = i % (k + 1) == 0;
+        for (int d = degree; d >= 1; d--) {
+            multiply(k, B, E, work);
+            for (int i = 0; i < k * k; i++) E[i] = work[i] / d + (i % (k + 1) == 0);
+        }
+        for (int q = 0; q < squarings; q++) {
+            multiply(k, E, E, work);
+            memcpy(E, work, sizeof(double) * (size_t)(k * k));
+        }
+        result = E + n * k;
+    }
+    for (int i = 0; i < n; i++) inst->x[i] += sigma * result[i];
+    for (int i = 0; i < n; i++)
+        if (!isfinite(inst->x[i]))
+            return model_error(inst, "%s: the exact step from t=%g is not finite",
+                               inst->instance_name, inst->time);
+    return STATUS_OK;
+}
+
 /* ---- numerical differentiation formulas (inputs held) ------------------------------- */
 
 /* RMS norm of v / scale. */
@@ -835,28 +940,51 @@ static int small_change(Instance *inst, Solver *s, double h, int order)
 }
 
 /* Move the kink of a small input change into the history: x' changes at the communication
- * point by dx' = (the change small_change left in s->dy) / c (the velocity rows with a
- * residual, x' = [v; a]), so the history's interpolant continues as p(t) + (t - t_comm) dx',
- * whose differences change in D[1] only: D[1] += h dx' = alpha_k s->dy. (Without it the
- * chamber's and supply's errors at 1e-6 were 3-4x larger.) */
+ * point by dx' = (the change small_change left in s->dy) / c, so the history's interpolant
+ * continues as p(t) + (t - t_comm) dx', whose differences change in D[1] only: D[1] += h dx' =
+ * alpha_k s->dy. In a mechanical model (x = [q; v], x' = [v; a]) only a changes, by da = -dv / c
+ * (dv: the velocity rows of s->dy, from dr = -M da): v's interpolant gains (t - t_comm) da and
+ * q's (t - t_comm)^2 da / 2, whose backward differences are -h^2 da / 2 (D[1]) and h^2 da (D[2],
+ * where the order holds one). (Without the kink the chamber's and supply's errors at 1e-6 were
+ * 3-4x larger; without the q terms the arm's, with changes up to 100x SMALL_CHANGE, 2x.) */
 static void move_kink(const Instance *inst, Solver *s)
 {
     const int n = inst->info->nx, m = (int)implicit_half(inst);
     const double alpha = s->alpha[(int)s->ndf_order];
     double *restrict first = s->D + n;
-    if (m)
-        for (int i = 0; i < m; i++) first[m + i] -= alpha * s->dy[m + i];   /* dr = -M da */
-    else
+    if (m) {
+        const double c = s->ndf_h / alpha;
+        double *restrict second = s->D + 2 * n;
+        for (int i = 0; i < m; i++) {
+            first[m + i] -= alpha * s->dy[m + i];   /* dr = -M da */
+            first[i] += 0.5 * alpha * alpha * c * s->dy[m + i];   /* q'' = a: -h^2 da / 2 */
+            if (s->ndf_order >= 2) second[i] -= alpha * alpha * c * s->dy[m + i];   /* +h^2 da */
+        }
+    } else
         for (int i = 0; i < n; i++) first[i] += alpha * s->dy[i];
+}
+
+/* Whether the inputs a and b differ in an input that x' depends on: the others (a valve's port
+ * pressures, which reach only its flows) do not change the integration. */
+static int driving_inputs_differ(const ModelInfo *info, const double *a, const double *b)
+{
+    for (int i = 0; i < info->nu; i++)
+        if (info->u_drives_x[i] && a[i] != b[i]) return 1;
+    return 0;
 }
 
 static Status integrate(Instance *inst, Solver *s, double t, double t_end)
 {
     const int n = inst->info->nx;
-    const size_t nu = sizeof(double) * (size_t)inst->info->nu;
-    const int changed = s->stepped != 0.0 && (memcmp(s->u, inst->u, nu) || memcmp(s->du, inst->du, nu));
+    const int changed = s->stepped != 0.0 && (driving_inputs_differ(inst->info, s->u, inst->u)
+                                              || driving_inputs_differ(inst->info, s->du, inst->du));
     const int continued = s->ndf_h > 0.0 && !memcmp(s->D, inst->x, sizeof(double) * (size_t)n);
     Status status;
+    if (inst->info->affine && !s->ramp) {
+        s->ndf_h = 0.0;
+        if ((status = model_update_parts(inst, STALE_DERIVATIVES))) return status;
+        return affine_step(inst, s, t_end - t);
+    }
     /* both the extrapolation and a new history start from x' = f(x) */
     if (!continued) {
         if ((status = model_update_parts(inst, STALE_DERIVATIVES))) return status;
@@ -886,7 +1014,7 @@ Status solver_integrate(Instance *inst, double t_end)
     const double t = inst->time;
     if (inst->info->nx == 0 || t_end <= t) return STATUS_OK;
     s->ramp = 0;
-    for (int i = 0; i < nu; i++) s->ramp |= inst->du[i] != 0.0;
+    for (int i = 0; i < nu; i++) s->ramp |= inst->info->u_drives_x[i] && inst->du[i] != 0.0;
     const Status status = integrate(inst, s, t, t_end);
     inst->u_eval = inst->u;
     model_inputs_at(inst, t_end, s->u);   /* what the inputs will be at t_end */

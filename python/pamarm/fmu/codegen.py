@@ -99,8 +99,35 @@ def _c_double(value) -> str:
     return repr(float(value))
 
 
+def _symbolic_derivatives(component: Component):
+    """Symbols x, u, p and x'(x, u, p): SX where the component's Function allows, else MX."""
+    for symbol in (ca.SX, ca.MX):
+        x, u, p = (symbol.sym(n, k) for n, k in (("x", component.n_x), ("u", component.n_u),
+                                                 ("p", component.n_p)))
+        try:
+            return x, u, p, ca.vec(component.derivatives(x, u, p))
+        except RuntimeError:
+            continue
+
+
+def drives_states(component: Component) -> list[bool]:
+    """For each input, whether x' depends on it structurally (the solver ignores changes of the
+    others, such as a valve's port pressures, which reach only its flows)."""
+    x, u, p, xdot = _symbolic_derivatives(component)
+    dependence = ca.jacobian_sparsity(xdot, u)
+    columns = dependence.get_col()
+    return [i in columns for i in range(component.n_u)]
+
+
+def affine_in_states(component: Component) -> bool:
+    """Whether x' = A(u, p) x + b(u, p): dx'/dx does not depend on x (structurally). The
+    solver then steps exactly while the inputs are held (the pneumatic capacities and valves)."""
+    x, u, p, xdot = _symbolic_derivatives(component)
+    return component.n_x > 0 and not ca.depends_on(ca.jacobian(xdot, x), x)
+
+
 def _c_array(name: str, values, kind="double") -> str:
-    body = ", ".join(values) if values else ("0" if kind == "double" else "NULL")
+    body = ", ".join(values) if values else ("NULL" if "char" in kind else "0")
     return f"static const {kind} {name}[] = {{{body}}};\n"
 
 
@@ -144,6 +171,7 @@ def write_model_sources(component: Component, token: str, tolerance: float, dire
     data.append(_c_array("u_start", [_c_double(v.start) for v in component.inputs]))
     data.append(_c_array("p_start", [_c_double(v.start) for v in component.parameters]))
     data.append(_c_array("x_nominal", [_c_double(nominal(v)) for v in component.states]))
+    data.append(_c_array("u_drives_x", [str(int(d)) for d in drives_states(component)], "int"))
     data.append(_c_array("u_min", [_c_double(-math.inf if v.min is None else v.min)
                                    for v in component.inputs]))
     data.append(_c_array("u_max", [_c_double(v.max) for v in component.inputs]))
@@ -160,7 +188,7 @@ def write_model_sources(component: Component, token: str, tolerance: float, dire
 const ModelInfo pamarm_model_info = {{
     {_c_string(component.name)}, {_c_string(token)},
     {component.n_x}, {component.n_u}, {component.n_y}, {component.n_p}, {len(component.checks)},
-    x_start, u_start, p_start, x_nominal, u_min, u_max, p_min, p_max,
+    x_start, u_start, p_start, x_nominal, u_drives_x, {int(affine_in_states(component))}, u_min, u_max, p_min, p_max,
     x_names, u_names, y_names, p_names, check_messages,
     {_c_double(tolerance)},
     pamarm_ode, pamarm_out, pamarm_fwd, pamarm_chk, pamarm_jac,

@@ -258,8 +258,12 @@ Status model_get_float64(Instance *inst, unsigned vr, double *value)
     const ModelInfo *info = inst->info;
     if (vr >= VR_END(info))
         return model_error(inst, "%s: value reference %u does not exist", inst->instance_name, vr);
-    if ((vr >= VR_DX(info) && vr < VR_U(info)) || (vr >= VR_Y(info) && vr < VR_P(info))) {
+    if (vr >= VR_DX(info) && vr < VR_U(info)) {
         Status status = model_update(inst);
+        if (status) return status;
+    }
+    if (vr >= VR_Y(info) && vr < VR_P(info)) {   /* outputs need no x' (the arm's costs 2 us) */
+        Status status = model_update_parts(inst, STALE_CHECKS | STALE_OUTPUTS);
         if (status) return status;
     }
     if (vr == VR_TIME) *value = inst->time;

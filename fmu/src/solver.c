@@ -24,8 +24,9 @@
  * t_comm) at every evaluation (inputs_at), J stays dx'/dx. A change of the inputs at the
  * next communication point against the extrapolated u + du h (and of du) is taken by the
  * NDF when its linearized effect on the next step is below SMALL_CHANGE of the tolerance
- * (small_change), its kink in x' moved into the history (move_kink); a larger change is a
- * jump. Without input derivatives every change is one.
+ * (SMALL_MECHANICAL_CHANGE for a mechanical model, whose kink the history takes to second
+ * order) (small_change), its kink in x' moved into the history (move_kink); a larger change
+ * is a jump. Without input derivatives every change is one.
  *
  * For the communication step right after the inputs changed (a jump in x', and a fast
  * transient of the stiff modes, that a multistep history spanning it would have to resolve
@@ -71,6 +72,7 @@
 #define MAX_GROWTH 10.0
 #define KEEP_STEP 1.2                 /* NDF step-size changes below this factor are not made */
 #define SMALL_CHANGE 0.1              /* input changes that keep the NDF history (small_change) */
+#define SMALL_MECHANICAL_CHANGE 100.0 /* the same for a model with a residual (move_kink) */
 
 /* max and min of two numbers (fmax and fmin without their NaN rules, which make them
  * library calls at -O2; the solver compares finite values only). */
@@ -910,8 +912,13 @@ static void evaluate_inputs(Instance *inst, const Solver *s, const double *w, co
  * x' at the inputs' mean over the step; with a residual c (M + c R_v + c^2 R_q)^-1 dr in the
  * velocities, c times that in the positions), is below SMALL_CHANGE in the error norm: a
  * kink in x' that small is below what the steps' error estimates control anyway, and so is
- * the transient of the stiff modes it excites. The iteration matrix is the one the next
- * step uses; two evaluations of x' (or r). Leaves the change in s->dy (for move_kink). */
+ * the transient of the stiff modes it excites. A mechanical model's kink (in a only) enters
+ * the history to second order in q (move_kink): on three_section_motions (arm at 1e-5,
+ * 1 ms) its error against a 1e-8 run is 1.5e-4 of max |q| for limits from 30 to 300, that
+ * of the NDF at 1e-5 without changes (7.4e-5 on the arm's default scenario), against 1.8e-5
+ * at 0.1, where every step is a jump (3x the work); hence SMALL_MECHANICAL_CHANGE. The
+ * iteration matrix is the one the next step uses; two evaluations of x' (or r). Leaves the
+ * change in s->dy (for move_kink). */
 static int small_change(Instance *inst, Solver *s, double h, int order)
 {
     const int n = inst->info->nx, m = n / 2;
@@ -936,7 +943,7 @@ static int small_change(Instance *inst, Solver *s, double h, int order)
     for (int i = 0; i < n; i++)
         if (!isfinite(s->dy[i])) return 0;
     set_scale(inst, s, inst->x);
-    return norm(n, s->dy, s->scale) <= SMALL_CHANGE;
+    return norm(n, s->dy, s->scale) <= (inst->info->res ? SMALL_MECHANICAL_CHANGE : SMALL_CHANGE);
 }
 
 /* Move the kink of a small input change into the history: x' changes at the communication
@@ -946,7 +953,7 @@ static int small_change(Instance *inst, Solver *s, double h, int order)
  * (dv: the velocity rows of s->dy, from dr = -M da): v's interpolant gains (t - t_comm) da and
  * q's (t - t_comm)^2 da / 2, whose backward differences are -h^2 da / 2 (D[1]) and h^2 da (D[2],
  * where the order holds one). (Without the kink the chamber's and supply's errors at 1e-6 were
- * 3-4x larger; without the q terms the arm's, with changes up to 100x SMALL_CHANGE, 2x.) */
+ * 3-4x larger; without the q terms the arm's, at SMALL_MECHANICAL_CHANGE, 2x.) */
 static void move_kink(const Instance *inst, Solver *s)
 {
     const int n = inst->info->nx, m = (int)implicit_half(inst);

@@ -34,20 +34,27 @@ OPTIONAL_FUNCTIONS = ("pamarm_res", "pamarm_rjac")
 """ModelInfo entries that are NULL when the component has no residual."""
 
 
+def _symbols(component: Component):
+    """(SX or MX, x, u, p): SX symbols where the component's Functions take them (MX
+    otherwise, for Functions with MX-only operations)."""
+    def symbols(symbol):
+        return (symbol, *(symbol.sym(n, k) for n, k in (("x", component.n_x),
+                                                         ("u", component.n_u),
+                                                         ("p", component.n_p))))
+    symbol, x, u, p = symbols(ca.SX)
+    try:
+        component.derivatives(x, u, p)
+        component.outputs_fn(x, u, p)
+    except RuntimeError:
+        return symbols(ca.MX)
+    return symbol, x, u, p
+
+
 def model_functions(component: Component) -> dict:
     """The generated Functions of a component, by their C name: five, and with a residual
     r(x, u, p, a) (mechanical models) also pamarm_res -> r and pamarm_rjac -> [dr/dx dr/da]
     (m x (nx + m), dense, column-major) for the implicit solver."""
-    symbol = ca.SX
-    try:
-        component.derivatives(ca.SX.sym("x", component.n_x), ca.SX.sym("u", component.n_u),
-                              ca.SX.sym("p", component.n_p))
-        component.outputs_fn(ca.SX.sym("x", component.n_x), ca.SX.sym("u", component.n_u),
-                             ca.SX.sym("p", component.n_p))
-    except RuntimeError:
-        symbol = ca.MX
-    x, u, p = (symbol.sym(n, k) for n, k in (("x", component.n_x), ("u", component.n_u),
-                                             ("p", component.n_p)))
+    symbol, x, u, p = _symbols(component)
     dx, du = symbol.sym("dx", component.n_x), symbol.sym("du", component.n_u)
     xdot = ca.vec(component.derivatives(x, u, p))
     y = ca.vec(component.outputs_fn(x, u, p))
@@ -99,22 +106,11 @@ def _c_double(value) -> str:
     return repr(float(value))
 
 
-def _symbolic_derivatives(component: Component):
-    """Symbols x, u, p and x'(x, u, p): SX where the component's Function allows, else MX."""
-    for symbol in (ca.SX, ca.MX):
-        x, u, p = (symbol.sym(n, k) for n, k in (("x", component.n_x), ("u", component.n_u),
-                                                 ("p", component.n_p)))
-        try:
-            return x, u, p, ca.vec(component.derivatives(x, u, p))
-        except RuntimeError:
-            continue
-
-
 def drives_states(component: Component) -> list[bool]:
     """For each input, whether x' depends on it structurally (the solver ignores changes of the
     others, such as a valve's port pressures, which reach only its flows)."""
-    x, u, p, xdot = _symbolic_derivatives(component)
-    dependence = ca.jacobian_sparsity(xdot, u)
+    _, x, u, p = _symbols(component)
+    dependence = ca.jacobian_sparsity(ca.vec(component.derivatives(x, u, p)), u)
     columns = dependence.get_col()
     return [i in columns for i in range(component.n_u)]
 
@@ -122,7 +118,8 @@ def drives_states(component: Component) -> list[bool]:
 def affine_in_states(component: Component) -> bool:
     """Whether x' = A(u, p) x + b(u, p): dx'/dx does not depend on x (structurally). The
     solver then steps exactly while the inputs are held (the pneumatic capacities and valves)."""
-    x, u, p, xdot = _symbolic_derivatives(component)
+    _, x, u, p = _symbols(component)
+    xdot = ca.vec(component.derivatives(x, u, p))
     return component.n_x > 0 and not ca.depends_on(ca.jacobian(xdot, x), x)
 
 

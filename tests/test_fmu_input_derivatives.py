@@ -63,6 +63,22 @@ def test_arm_with_ramped_pressures_matches_the_reference():
     assert np.max(_error(held, x_ref, 1e-12)) > 1e-3   # the ramps matter
 
 
+def test_arm_at_its_default_tolerance_follows_ramped_pressures():
+    """1 ms steps of pressures swinging by 1 bar (the co-simulation's case): at the arm's
+    default solver_tolerance the NDF keeps its history across the small changes at the
+    communication points (solver.c, SMALL_MECHANICAL_CHANGE, the kink moved into the
+    history to second order); the error stays at the NDF's level, a few tolerances."""
+    component = create_component("arm")
+    _, u0, _ = component.start_vectors()
+    t = np.arange(301) * 1e-3
+    swing = np.arange(component.n_u - 1)
+    u, du = _ramps(lambda tk: np.append(u0[:-1] + 1e5 * np.sin(np.pi * tk + swing), u0[-1]), t)
+    x_ref = component.simulate_ramps(t, u, du, rtol=1e-11, atol=1e-13)
+    x = _drive(build_fmu("arm", 2), component, t, u, du, component.tolerance)
+    floor = np.array([UNIT_SCALES.get(v.unit, 1.0) for v in component.states])
+    assert np.max(_error(x, x_ref, floor)) < 10.0 * component.tolerance
+
+
 @pytest.mark.parametrize("name", ["pam_chamber", "proportional_valve"])
 def test_pneumatics_with_smooth_ramped_inputs_match_the_reference(name):
     """Smooth inputs at 1 ms steps (the co-simulation of issue 6): the jumps at the

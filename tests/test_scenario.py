@@ -140,3 +140,38 @@ def test_shipped_scenarios_are_valid(path):
     scenario = load_scenario(path)
     assert scenario.components or scenario.stimuli
     assert len(scenario.variants()) >= 1
+
+
+@pytest.mark.parametrize("plot, message", [
+    ('kind = "animation"\nunit = "arm"\nfps = 0', r"plots\[0\].fps=0: expected frames per second in \(0, 50\]"),
+    ('kind = "animation"\nunit = "arm"\nfps = "fast"', r"plots\[0\].fps='fast'"),
+    ('kind = "animation"', r"plots\[0\].unit=None: expected the name of the arm unit"),
+])
+def test_malformed_animation_plots_are_refused(tmp_path, plot, message):
+    head = BLOCKS_ONLY[:BLOCKS_ONLY.index("[[plots]]")]
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(write(tmp_path, head + "[[plots]]\n" + plot + "\n"))
+
+
+def test_an_animation_plot_writes_a_gif_frame_per_fps_of_simulated_time(tmp_path):
+    """A recorded bend (q[1] shortening over 1 s) at 5 frames per second: 6 frames, t = 0 ..
+    1 s, each 200 ms long; the arm moves between the first and the last."""
+    import numpy as np
+    import pandas as pd
+    from PIL import Image
+
+    from pamarm.cosim.runner import make_plots
+
+    head = BLOCKS_ONLY[:BLOCKS_ONLY.index("[[plots]]")]
+    scenario = load_scenario(write(tmp_path, head + '[[plots]]\nkind = "animation"\nunit = "arm"\nfps = 5\n'))
+    time = np.linspace(0.0, 1.0, 101)
+    frame = pd.DataFrame({"time": time, **{f"arm.q[{k}]": (-0.01 * time if k == 1 else 0.0 * time)
+                                           for k in range(1, 10)}})
+    written = make_plots(scenario, frame, tmp_path / "result")
+    assert written == [tmp_path / "result_animation0.gif"]
+    with Image.open(written[0]) as gif:
+        assert gif.n_frames == 6 and gif.info["duration"] == 200
+        first = np.asarray(gif.convert("RGB"))
+        gif.seek(5)
+        last = np.asarray(gif.convert("RGB"))
+    assert np.mean(np.any(first != last, axis=2)) > 0.005   # the bend shows (the clock alone: 0.0014)

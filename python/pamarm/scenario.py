@@ -26,7 +26,10 @@ targets, solved just before the co-simulation (pamarm.cosim.runner.play_optimal)
 STIMULUS_TYPES = ("constant", "step", "ramp", "table", "csv", "playback", "pid", "pressure_pid",
                   "pressure_loop", "tip_cascade",
                   "state_feedback", "sum")
-PLOT_KINDS = ("timeseries", "xy", "arm3d")
+PLOT_KINDS = ("timeseries", "xy", "arm3d", "animation")
+DEFAULT_FPS = 10
+"""Frames per second of simulated time (and of playback) of an "animation" plot."""
+MAX_FPS = 50
 SSP_PARAMETER_SET = "start"
 """Name of every component's parameter set in an exported SSP (ecos applies one name at init)."""
 _TOP_KEYS = {"scenario", "master", "components", "stimuli", "connections", "payload", "outputs",
@@ -401,7 +404,7 @@ def _parse_plots(source, items):
     for number, spec in enumerate(items):
         key = f"plots[{number}]"
         spec = _table(source, key, spec)
-        _check_keys(source, key + ".", spec, {"kind", "title", "signals", "x", "y", "times", "unit", "file"})
+        _check_keys(source, key + ".", spec, {"kind", "title", "signals", "x", "y", "times", "unit", "file", "fps"})
         kind = spec.get("kind")
         if kind not in PLOT_KINDS:
             raise ScenarioError(source, f"{key}.kind", kind, f"one of {list(PLOT_KINDS)}")
@@ -414,8 +417,13 @@ def _parse_plots(source, items):
             if not isinstance(times, list) or not times:
                 raise ScenarioError(source, f"{key}.times", times, "a non-empty list of times")
             spec = {**spec, "times": [_quantity_seconds(source, f"{key}.times", t, allow_zero=True) for t in times]}
-            if not isinstance(spec.get("unit"), str):
-                raise ScenarioError(source, f"{key}.unit", spec.get("unit"), "the name of the arm unit")
+        if kind in ("arm3d", "animation") and not isinstance(spec.get("unit"), str):
+            raise ScenarioError(source, f"{key}.unit", spec.get("unit"), "the name of the arm unit")
+        if kind == "animation":
+            spec = {**spec, "fps": spec.get("fps", DEFAULT_FPS)}
+            fps = spec["fps"]
+            if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not 0 < fps <= MAX_FPS:
+                raise ScenarioError(source, f"{key}.fps", fps, f"frames per second in (0, {MAX_FPS}]")
         plots.append(spec)
     return plots
 

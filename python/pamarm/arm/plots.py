@@ -1,7 +1,8 @@
-"""PNG pictures of the arm: pose in 3D, pressure-angle curves, workspace cone and boundary.
+"""Pictures of the arm: pose in 3D, its motion as an animated GIF, pressure-angle curves,
+workspace cone and boundary.
 
-Matplotlib with the Agg backend (no display needed); every function writes one PNG and
-returns its path.
+Matplotlib with the Agg backend (no display needed); every function writes one file (PNG,
+or GIF for animate_arm) and returns its path.
 """
 
 import matplotlib
@@ -51,19 +52,30 @@ def _equal_axes_3d(ax, points):
         set_lim(c - half, c + half)
 
 
-def plot_arm(description, q, path, title="Arm pose"):
-    """3D picture of the pose q: backbone, PAMs coloured by index, dividers; z down (hanging)."""
-    geometry = arm_geometry(description, q)
-    fig = plt.figure(figsize=(6, 6))
-    ax = fig.add_subplot(projection="3d")
+def _arm_artists(ax, geometry):
+    """Line artists of one pose (backbones, PAMs coloured by index, dividers), in the order
+    _arm_lines gives their points."""
+    artists = []
     for i, (backbone, lines) in enumerate(zip(geometry["backbones"], geometry["pams"])):
-        ax.plot(*backbone.T, color="0.4", lw=1, ls="--")
+        artists += ax.plot(*backbone.T, color="0.4", lw=1, ls="--")
         for j, line in enumerate(lines):
-            ax.plot(*line.T, color=_PAM_COLOURS[j], lw=2.5,
-                    label=f"PAM {j + 1}" if i == 0 else None)
+            artists += ax.plot(*line.T, color=_PAM_COLOURS[j], lw=2.5,
+                               label=f"PAM {j + 1}" if i == 0 else None)
     for start, end in geometry["dividers"]:
-        ax.plot(*np.vstack([start, end]).T, color="k", lw=6, solid_capstyle="butt")
-    points = np.vstack([np.vstack(lines) for lines in geometry["pams"]])
+        artists += ax.plot(*np.vstack([start, end]).T, color="k", lw=6, solid_capstyle="butt")
+    return artists
+
+
+def _arm_lines(geometry):
+    """The points of each artist of _arm_artists, arrays (k, 3)."""
+    lines = []
+    for backbone, pams in zip(geometry["backbones"], geometry["pams"]):
+        lines += [backbone, *pams]
+    return lines + [np.vstack(divider) for divider in geometry["dividers"]]
+
+
+def _arm_axes(ax, points, title):
+    """Equal scale around the points, z down (the arm hangs), labels, legend."""
     _equal_axes_3d(ax, points)
     ax.invert_zaxis()
     ax.set_xlabel("x (m)")
@@ -71,8 +83,41 @@ def plot_arm(description, q, path, title="Arm pose"):
     ax.set_zlabel("z (m), gravity +z")
     ax.set_title(title)
     ax.legend(loc="upper left")
+
+
+def plot_arm(description, q, path, title="Arm pose"):
+    """3D picture of the pose q: backbone, PAMs coloured by index, dividers; z down (hanging)."""
+    geometry = arm_geometry(description, q)
+    fig = plt.figure(figsize=(6, 6))
+    ax = fig.add_subplot(projection="3d")
+    _arm_artists(ax, geometry)
+    _arm_axes(ax, np.vstack([np.vstack(lines) for lines in geometry["pams"]]), title)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def animate_arm(description, times, qs, path, title="Arm motion", fps=10.0):
+    """GIF of the poses qs (one row of PAM length changes per frame) at the given times,
+    played at fps frames per second; the axes hold every frame's pose."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    geometries = [arm_geometry(description, q) for q in qs]
+    fig = plt.figure(figsize=(6, 6))
+    ax = fig.add_subplot(projection="3d")
+    artists = _arm_artists(ax, geometries[0])
+    _arm_axes(ax, np.vstack([np.vstack(_arm_lines(g)) for g in geometries]), title)
+    clock = ax.text2D(0.98, 0.02, "", transform=ax.transAxes, ha="right")
+
+    def show(frame):
+        for artist, line in zip(artists, _arm_lines(geometries[frame])):
+            artist.set_data_3d(*line.T)
+        clock.set_text(f"t = {times[frame]:.2f} s")
+        return [*artists, clock]
+
+    animation = FuncAnimation(fig, show, frames=len(geometries))
+    animation.save(path, writer=PillowWriter(fps=fps), dpi=80)
     plt.close(fig)
     return path
 

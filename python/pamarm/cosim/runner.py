@@ -340,8 +340,11 @@ def make_plots(scenario: Scenario, frame, stem: Path) -> list:
             axis.legend(fontsize=7)
             axis.grid(True, alpha=0.3)
             axis.set_title(title)
-        else:
+        elif spec["kind"] == "arm3d":
             written += _arm_poses(spec, frame, stem, number)
+            continue
+        else:
+            written.append(_arm_animation(spec, frame, stem, number))
             continue
         figure.tight_layout()
         figure.savefig(path, dpi=110)
@@ -350,13 +353,10 @@ def make_plots(scenario: Scenario, frame, stem: Path) -> list:
     return written
 
 
-def _arm_poses(spec, frame, stem, number):
-    """3D pictures of the arm at the chosen times with the arm package's plot_arm."""
-    try:
-        from ..arm.description import default_arm
-        from ..arm.plots import plot_arm
-    except ImportError:
-        return []
+def _arm_columns(spec, frame, number):
+    """The default arm of the recorded unit's size and its recorded q[1]..q[3N] columns."""
+    from ..arm.description import default_arm
+
     pattern = re.compile(re.escape(spec["unit"]) + r"\.q\[(\d+)\]$")
     found = sorted((int(m.group(1)), c) for c in frame.columns if (m := pattern.match(c)))
     columns = [c for _, c in found]
@@ -364,7 +364,14 @@ def _arm_poses(spec, frame, stem, number):
         raise InputError(f"plots[{number}].unit", spec["unit"],
                          "an arm unit whose recorded q[1]..q[3N] are the PAM length changes "
                          "(add them to its observe list)")
-    description = default_arm(len(columns) // 3)
+    return default_arm(len(columns) // 3), columns
+
+
+def _arm_poses(spec, frame, stem, number):
+    """3D pictures of the arm at the chosen times with the arm package's plot_arm."""
+    from ..arm.plots import plot_arm
+
+    description, columns = _arm_columns(spec, frame, number)
     written = []
     times = frame["time"].to_numpy()
     rows = sorted({int(np.argmin(np.abs(times - t))) for t in spec["times"]})
@@ -374,6 +381,20 @@ def _arm_poses(spec, frame, stem, number):
         plot_arm(description, q, path, title=f"{spec.get('title', 'arm')} at t = {times[row]:.3g} s")
         written.append(Path(path))
     return written
+
+
+def _arm_animation(spec, frame, stem, number):
+    """GIF of the arm's motion, one frame per 1 / fps s of simulated time (arm.plots.animate_arm)."""
+    from ..arm.plots import animate_arm
+
+    description, columns = _arm_columns(spec, frame, number)
+    times = frame["time"].to_numpy()
+    shown = np.arange(times[0], times[-1] + 0.5 / spec["fps"], 1.0 / spec["fps"])
+    rows = np.unique([int(np.argmin(np.abs(times - t))) for t in shown])
+    path = stem.parent / f"{stem.name}_{spec.get('file', f'animation{number}')}.gif"
+    animate_arm(description, times[rows], frame[columns].to_numpy()[rows], path,
+                title=spec.get("title", "arm"), fps=spec["fps"])
+    return Path(path)
 
 
 def describe_failure(error: CosimError) -> str:

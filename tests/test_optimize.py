@@ -225,3 +225,16 @@ def test_initial_guess_is_the_quasi_static_reach(problem, plant, hanging_tip):
     assert np.allclose(qd[1:-1], (q[2:] - q[:-2]) / (2 * h), atol=0.02 * np.max(np.abs(qd)))
     assert np.max(np.abs(qd[[0, -1]])) < 1e-12
     assert np.max(np.abs(AC[:, -1])) * SCALE_A < 1e-9
+
+
+def test_a_crawling_static_cold_solve_continues_with_the_coupled_hessian():
+    """The "up" reach of the seed's three-section arm ((0, -3, -4) cm from the hanging tip):
+    the static Hessian alone crawls past IPOPT's 300 iterations (docs/optimize.md); the
+    solve continues from its last iterate with the coupled Hessian and reaches the target."""
+    from pamarm.plant import ActuatedArm
+    plant = ActuatedArm(ArmModel(default_arm(3), damping=DEFAULT_DAMPING))
+    hanging = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
+    problem = ReachProblem(plant, 50, 2)
+    trajectory = problem.solve(ReachTarget(tuple(hanging + [0.0, -0.03, -0.04]), duration=2.0))
+    assert trajectory.success and trajectory.iterations > 300
+    assert trajectory.tip_error < 1e-4

@@ -16,7 +16,7 @@ optionally with a tip orientation, section bending angles and waypoints. Objecti
 """
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -314,6 +314,7 @@ class ReachProblem:
                                                       residual_row)
         self.solver = ca.nlpsol("reach", "ipopt", self._nlp, self._options)
         self._warm_solver = None
+        self._coupled = None
         self.air = ca.Function("air", [self._nlp["x"], self._nlp["p"]], [air])
 
     def _scatter(self, sparsity, values, row_of, column_of, shape):
@@ -491,11 +492,24 @@ class ReachProblem:
             parts.append([target.duration])
         return np.concatenate(parts)
 
+    def _continuation(self) -> "ReachProblem":
+        """This NLP with the coupled Hessian, built on first use: it finishes a static cold
+        solve that crawls (docs/optimize.md: the "up" reach, 300 static iterations, then 64)."""
+        if self._coupled is None:
+            self._coupled = ReachProblem(
+                self.plant, self.intervals, self.degree, controls=self.controls,
+                objective=self.objective, air_budget=self.air_budget,
+                with_orientation=self.with_orientation, with_angles=self.with_angles,
+                waypoints=self.n_waypoints, hessian="coupled", compiled=self.compiled)
+        return self._coupled
+
     def solve(self, target: ReachTarget, x0=None, warm=None) -> OptimalTrajectory:
         """Solve for a target from x0 (default: hanging at rest, zero gauge pressure).
 
         warm: a previous OptimalTrajectory of this problem; its primal and dual solution
         start IPOPT with a small barrier parameter, so a nearby target takes few iterations.
+        A cold solve with the static Hessian that reaches IPOPT's iteration limit continues
+        from its last iterate with the coupled Hessian (iterations and seconds are the sums).
         Raises NoSolutionError, with the nearest reachable pose, for an unreachable target.
         """
         if not isinstance(target, ReachTarget):
@@ -548,6 +562,11 @@ class ReachProblem:
             iterations=int(stats["iter_count"]), solve_seconds=seconds,
             air_mass=float(self.air(result["x"], p)), statics=statics,
             solution={k: np.asarray(result[k]).ravel() for k in ("x", "lam_x", "lam_g")})
+        if (not trajectory.success and warm is None and self.hessian == "static"
+                and stats["return_status"] == "Maximum_Iterations_Exceeded"):
+            continued = self._continuation().solve(target, x0, warm=trajectory)
+            return replace(continued, iterations=trajectory.iterations + continued.iterations,
+                           solve_seconds=trajectory.solve_seconds + continued.solve_seconds)
         if not trajectory.success:
             raise NoSolutionError(
                 f"target tip={np.round(target.tip, 4).tolist()} m in {target.duration} s: "

@@ -77,8 +77,8 @@ def test_custom_derivatives_equal_casadi_ad_of_the_nlp(plant):
                                  [ca.triu(ca.hessian(lagrangian, nlp["x"])[0])])
     jac = problem._options["jac_g"](x, p)[1]
     hess = problem._options["hess_lag"](x, p, lam_f, lam_g)
-    assert np.allclose(ca.densify(jac), ca.densify(reference_jac(x, p)), rtol=1e-9, atol=1e-9)
-    assert np.allclose(ca.densify(hess), ca.densify(reference_hess(x, p)), rtol=1e-8, atol=1e-8)
+    assert np.allclose(jac.full(), reference_jac(x, p).full(), rtol=1e-9, atol=1e-9)
+    assert np.allclose(hess.full(), reference_hess(x, p).full(), rtol=1e-8, atol=1e-8)
 
 
 def test_compiled_point_functions_equal_the_virtual_machine(plant, problem):
@@ -89,7 +89,7 @@ def test_compiled_point_functions_equal_the_virtual_machine(plant, problem):
     for a, b in ((compiled.residual(w), plain.residual(w)),
                  (compiled.jacobian(w, 0), plain.jacobian(w, 0)),
                  (compiled.hessian(w, lam), plain.hessian(w, lam))):
-        assert np.allclose(ca.densify(a), ca.densify(b), rtol=1e-12, atol=1e-12)
+        assert np.allclose(a.full(), b.full(), rtol=1e-12, atol=1e-12)
 
 
 def test_coupled_hessian_keeps_the_q_a_and_qd_qd_inertial_blocks(plant, problem):

@@ -566,7 +566,7 @@ static Status affine_step(Instance *inst, Solver *s, double h)
     if (column == 0.0) return STATUS_OK;   /* at rest: x' = 0 stays 0 */
     const int squarings = size > VECTOR_NORM ? (int)ceil(log2(size / SQUARED_NORM)) : 0;
     const double scale = ldexp(h, -squarings), norm_B = ldexp(size, -squarings);
-    const double sigma = column > 0.0 ? column / larger(norm_B, SQUARED_NORM) : 1.0;
+    const double sigma = column / larger(norm_B, SQUARED_NORM);   /* h f's column at B's size */
     for (int j = 0; j < n; j++) {
         for (int i = 0; i < n; i++) B[j * k + i] = scale * s->J[j * n + i];
         B[j * k + n] = 0.0;
@@ -983,15 +983,15 @@ static int driving_inputs_differ(const ModelInfo *info, const double *a, const d
 static Status integrate(Instance *inst, Solver *s, double t, double t_end)
 {
     const int n = inst->info->nx;
-    const int changed = s->stepped != 0.0 && (driving_inputs_differ(inst->info, s->u, inst->u)
-                                              || driving_inputs_differ(inst->info, s->du, inst->du));
-    const int continued = s->ndf_h > 0.0 && !memcmp(s->D, inst->x, sizeof(double) * (size_t)n);
     Status status;
     if (inst->info->affine && !s->ramp) {
         s->ndf_h = 0.0;
         if ((status = model_update_parts(inst, STALE_DERIVATIVES))) return status;
         return affine_step(inst, s, t_end - t);
     }
+    const int changed = s->stepped != 0.0 && (driving_inputs_differ(inst->info, s->u, inst->u)
+                                              || driving_inputs_differ(inst->info, s->du, inst->du));
+    const int continued = s->ndf_h > 0.0 && !memcmp(s->D, inst->x, sizeof(double) * (size_t)n);
     /* both the extrapolation and a new history start from x' = f(x) */
     if (!continued) {
         if ((status = model_update_parts(inst, STALE_DERIVATIVES))) return status;

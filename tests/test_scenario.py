@@ -175,3 +175,19 @@ def test_an_animation_plot_writes_a_gif_frame_per_fps_of_simulated_time(tmp_path
         gif.seek(5)
         last = np.asarray(gif.convert("RGB"))
     assert np.mean(np.any(first != last, axis=2)) > 0.005   # the bend shows (the clock alone: 0.0014)
+
+
+def test_an_animation_of_sparse_rows_still_plays_at_real_time(tmp_path):
+    """Rows every 0.5 s asked for at 10 frames per second: 3 frames over 1 s, 500 ms each."""
+    import numpy as np
+    import pandas as pd
+    from PIL import Image
+
+    from pamarm.cosim.runner import make_plots
+
+    head = BLOCKS_ONLY[:BLOCKS_ONLY.index("[[plots]]")]
+    scenario = load_scenario(write(tmp_path, head + '[[plots]]\nkind = "animation"\nunit = "arm"\n'))
+    time = np.array([0.0, 0.5, 1.0])
+    frame = pd.DataFrame({"time": time, **{f"arm.q[{k}]": -0.01 * time for k in range(1, 10)}})
+    with Image.open(make_plots(scenario, frame, tmp_path / "r")[0]) as gif:
+        assert gif.n_frames == 3 and gif.info["duration"] == 500

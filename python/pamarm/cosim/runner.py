@@ -384,16 +384,19 @@ def _arm_poses(spec, frame, stem, number):
 
 
 def _arm_animation(spec, frame, stem, number):
-    """GIF of the arm's motion, one frame per 1 / fps s of simulated time (arm.plots.animate_arm)."""
+    """GIF of the arm's motion played at real time, one frame per 1 / fps s of simulated time
+    (fewer where the recorded rows are sparser; arm.plots.animate_arm)."""
     from ..arm.plots import animate_arm
 
     description, columns = _arm_columns(spec, frame, number)
     times = frame["time"].to_numpy()
     shown = np.arange(times[0], times[-1] + 0.5 / spec["fps"], 1.0 / spec["fps"])
     rows = np.unique([int(np.argmin(np.abs(times - t))) for t in shown])
+    span = times[rows[-1]] - times[rows[0]]
+    fps = (len(rows) - 1) / span if len(rows) > 1 and span > 0 else spec["fps"]
     path = stem.parent / f"{stem.name}_{spec.get('file', f'animation{number}')}.gif"
     animate_arm(description, times[rows], frame[columns].to_numpy()[rows], path,
-                title=spec.get("title", "arm"), fps=spec["fps"])
+                title=spec.get("title", "arm"), fps=fps)
     return Path(path)
 
 

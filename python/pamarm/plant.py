@@ -72,10 +72,9 @@ class ActuatedArm:
         return self.model.description.payload_mass
 
     def _lagrange_residual(self, q, qd, a, p):
-        """d/dt(dT/dqd) - dT/dq + G + F(L, p - P_ATM) + D qd (Seed Eq. 6.24), zero on motions."""
-        m = self.model
-        return (m.inertial_forces(q, qd, a) + m.gravity(q, self.payload)
-                + m.pam_forces(q, p - P_ATM) + ca.DM(m.damping) * qd)
+        """ArmModel.residual at absolute chamber pressures p: M a + C qd + G + F(L, p - P_ATM)
+        + D qd (Seed Eq. 6.24), zero on motions."""
+        return self.model.residual(ca.vertcat(q, qd), ca.vertcat(p - P_ATM, self.payload), a)
 
     def _air_terms(self, q, qd, p, s):
         """Chamber pressure rates dp/dt and the supply mass flow drawn (kg/s)."""

@@ -45,10 +45,10 @@ BIG_SOURCE = 1_000_000
 """Generated files above this size (bytes) compile with -O1: gcc -O2 time grows steeply."""
 
 PLATFORM = {2: "linux64", 3: "x86_64-linux"}
-SHARED_SOURCES = ["model.c", "solver.c"]
+ADAPTERS = {2: "fmi2.c", 3: "fmi3.c"}
+"""The FMI adapter of each version; every other fmu/src/*.c and *.h is model-side code."""
 GENERATORS = [Path(__file__).with_name(n) for n in ("build.py", "codegen.py", "model_description.py")]
 """The Python modules that shape an FMU; their text is part of the cache key."""
-HEADERS = ["model.h"]
 
 
 def _fmi_headers(fmi_version: int) -> list:
@@ -56,6 +56,15 @@ def _fmi_headers(fmi_version: int) -> list:
     names = (["Functions.h", "FunctionTypes.h", "TypesPlatform.h"] if fmi_version == 2
              else ["Functions.h", "FunctionTypes.h", "PlatformTypes.h"])
     return [prefix + n for n in names]
+
+
+def _shared_sources(fmi_version: int) -> list:
+    """The hand-written C layer of one FMI version: model and solver code (every fmu/src
+    .c and .h but the other version's adapter) and the official headers."""
+    other = {name for version, name in ADAPTERS.items() if version != fmi_version}
+    sources = [path for path in sorted((C_LAYER / "src").iterdir())
+               if path.suffix in (".c", ".h") and path.name not in other]
+    return sources + [C_LAYER / "include" / f for f in _fmi_headers(fmi_version)]
 
 
 @contextmanager
@@ -81,7 +90,8 @@ def _compile(source: Path, objects: Path, include: Path, warnings: bool) -> Path
     flags = CFLAGS + (WARNINGS + VECTORIZE if warnings else [])
     if source.stat().st_size > BIG_SOURCE:
         flags = ["-O1" if f == "-O2" else f for f in flags]
-    digest = hashlib.sha256(source.read_bytes() + (include / "model.h").read_bytes()
+    headers = b"".join(h.read_bytes() for h in sorted(include.glob("*.h")))
+    digest = hashlib.sha256(source.read_bytes() + headers
                             + " ".join([CC] + flags).encode()).hexdigest()[:20]
     target = objects / f"{source.stem}-{digest}.o"
     if target.exists():
@@ -117,8 +127,7 @@ def build_fmu(component_name: str, fmi_version: int = 2, out_dir=None, **params)
         sources = Path(scratch)
         generated = write_model_sources(component, "TOKEN_PLACEHOLDER", component.tolerance,
                                         sources)
-        shared = [C_LAYER / "src" / f for f in SHARED_SOURCES + HEADERS + [f"fmi{fmi_version}.c"]]
-        shared += [C_LAYER / "include" / f for f in _fmi_headers(fmi_version)]
+        shared = _shared_sources(fmi_version)
         digest = hashlib.sha256()
         for path in sorted(shared) + sorted(sources.iterdir()):
             digest.update(path.name.encode() + path.read_bytes())

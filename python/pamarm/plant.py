@@ -18,6 +18,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from .arm.build import ArmBuild
 from .arm.dynamics import ArmModel
 from .arm.statics import PressureRamp
 from .errors import InputError, require_positive
@@ -58,6 +59,15 @@ class ActuatedArm:
                          for k in range(self.n)]
         self.rest_lengths = np.array([s.rest_length for s in self.model.description.sections
                                       for _ in range(3)])
+
+    @classmethod
+    def from_build(cls, build: ArmBuild, **options) -> "ActuatedArm":
+        """The actuated arm of an arm build description (the arm FMU's build keys): the one
+        plant factory of the optimizer, the co-simulation's model-based blocks and the sweeps.
+        options: valve, supply_pressure (absolute Pa), tubing_volume, ..."""
+        if not isinstance(build, ArmBuild):
+            raise InputError("build", type(build).__name__, "an ArmBuild")
+        return cls(build.model(), **options)
 
     # --- symbols and shared expressions --------------------------------------------------
 

@@ -237,6 +237,14 @@ def _arm_from_toml(data: dict) -> ArmDescription:
     return ArmDescription.from_dict(merged)
 
 
+def with_ossicles(description: ArmDescription, ossicles: bool = True) -> ArmDescription:
+    """The same arm with the ossicle structure in every section, or removed (Seed Sec. 5.4)."""
+    if not isinstance(ossicles, bool):
+        raise InputError("ossicles", ossicles, "True or False")
+    return description.replace(sections=tuple(s.replace(ossicles=ossicles)
+                                              for s in description.sections))
+
+
 def default_arm(n_sections: int = 3) -> ArmDescription:
     """The seed's arm (data/arm_default.toml) with n_sections >= 1 sections.
 

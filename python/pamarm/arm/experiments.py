@@ -10,20 +10,12 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
-from .description import default_arm
+from .description import default_arm, with_ossicles
 from .statics import P_MAX_GAUGE, PressureRamp
 from .workspace import SEED_SHRINK, SEED_WORKSPACE_LOADS, combinations, workspace
 
 SEED_BENDING_LOADS = (0.0, 0.050, 0.110, 0.170, 0.250, 0.310, 0.390, 0.450, 1.134, 2.268)
 """Added loads (kg) of the single-section experiment, Seed Sec. 5.4 / Fig. 5.8."""
-
-
-def with_ossicles(description, ossicles: bool = True):
-    """The same arm with the ossicle structure in every section, or removed (Seed Sec. 5.4)."""
-    if not isinstance(ossicles, bool):
-        raise InputError("ossicles", ossicles, "True or False")
-    return description.replace(sections=tuple(s.replace(ossicles=ossicles)
-                                              for s in description.sections))
 
 
 def _model(description):

@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..arm.description import default_arm
-from ..arm.experiments import with_ossicles
-from ..arm.dynamics import DEFAULT_DAMPING, ArmModel
+from ..arm.build import ArmBuild
+from ..errors import InputError
 from ..pam.geometry import braid_length, internal_volume
 from ..units import P_ATM
 from .base import Component, Variable, register
@@ -27,16 +26,11 @@ CVODES at 1e-11: states within 7.4e-5 of their largest magnitude, the tip within
 its 0.94 m travel, section angles within 0.001 deg (1e-6: 6.9e-6, 2.2 um; docs/fmu.md)."""
 
 
-def arm_component(n_sections: int = 3, damping: float = DEFAULT_DAMPING,
-                  kinetic: str = "lumped", pam_model: str | None = None,
-                  name: str = "arm", ossicles: bool = True) -> Component:
-    """The default arm (pamarm.arm.description.default_arm) with n_sections as a Component;
-    ossicles=False removes the ossicle structure, and the PAMs of the unbraced sections then
-    buckle instead of pushing (pamarm.arm.buckling, seed Sec. 5.2)."""
-    description = with_ossicles(default_arm(n_sections), ossicles)
-    if pam_model is not None:
-        description = description.replace(pam_model=pam_model)
-    model = ArmModel(description, kinetic=kinetic, damping=damping, buckling=True)
+def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
+    """The arm of an ArmBuild (the default: the seed's three sections) as a Component; the
+    same ArmModel as ActuatedArm.from_build(build), the optimizer's plant."""
+    model = build.model()
+    description = model.description
     n_q, n_s = model.n_q, description.n_sections
     x = ca.SX.sym("x", 2 * n_q)
     u = ca.SX.sym("u", n_q + 1)
@@ -82,7 +76,7 @@ def arm_component(n_sections: int = 3, damping: float = DEFAULT_DAMPING,
                 for r in range(3) for c in range(3)]
     return Component(
         name=name,
-        description=f"{n_s}-section PAM arm ({description.pam_model} PAMs, damping {damping} N s/m)",
+        description=f"{n_s}-section PAM arm ({description.pam_model} PAMs, damping {build.damping} N s/m)",
         parameters=[Variable("p_atm", "Pa", "ambient pressure", P_ATM, min=0.0, display_unit="kPa")],
         inputs=inputs,
         outputs=(pam_variables("L", "m", "length", display="mm")
@@ -104,14 +98,16 @@ def arm_component(n_sections: int = 3, damping: float = DEFAULT_DAMPING,
 
 
 @register("arm")
-def _arm(n_sections: int = 3, damping: float = DEFAULT_DAMPING, kinetic: str = "lumped",
-         pam_model: str | None = None, ossicles: bool = True) -> Component:
-    """The N-section arm (default the seed's three sections)."""
-    return arm_component(n_sections, damping, kinetic, pam_model, name="arm", ossicles=ossicles)
+def _arm(**build) -> Component:
+    """The N-section arm (default the seed's three sections); build keys of ArmBuild."""
+    return arm_component(ArmBuild.from_keywords(build), name="arm")
 
 
 @register("arm_section")
-def _arm_section(damping: float = DEFAULT_DAMPING, kinetic: str = "lumped",
-                 pam_model: str | None = None, ossicles: bool = True) -> Component:
-    """One bending section with its three PAMs and its divider, on a fixed base."""
-    return arm_component(1, damping, kinetic, pam_model, name="arm_section", ossicles=ossicles)
+def _arm_section(**build) -> Component:
+    """One bending section with its three PAMs and its divider, on a fixed base; build keys
+    of ArmBuild but n_sections."""
+    if "n_sections" in build:
+        raise InputError("build.n_sections", build["n_sections"],
+                         "no value: arm_section is one section (use component 'arm')")
+    return arm_component(ArmBuild.from_keywords({**build, "n_sections": 1}), name="arm_section")

@@ -1,0 +1,74 @@
+"""How an arm is built: the one description behind the arm FMU, the optimizer's plant, the
+co-simulation's model-based blocks and the sweeps.
+
+An `ArmBuild` holds the keys of an arm component's `build` table (`n_sections`, `damping`,
+`kinetic`, `pam_model`, `ossicles`, `buckling`); `ArmBuild.model()` is the ArmModel every
+part uses, so that a plan solved on the CasADi plant and the FMU it is played on carry the
+same equations.
+"""
+
+from dataclasses import asdict, dataclass, fields
+
+from ..errors import InputError, require_nonnegative
+from .description import ArmDescription, default_arm, with_ossicles
+from .dynamics import DEFAULT_DAMPING, KINETIC_MODELS, ArmModel
+
+
+@dataclass(frozen=True)
+class ArmBuild:
+    """The seed's arm (pamarm.arm.description.default_arm) with n_sections sections.
+
+    damping: viscous damping per PAM (N s/m); kinetic: "lumped" (seed Eq. 6.22) or
+    "quadrature"; pam_model: the PAM force law (None: the description's); ossicles=False
+    removes the ossicle structure (Seed Sec. 5.4); buckling: PAMs of sections without
+    ossicles buckle instead of pushing (pamarm.arm.buckling, Seed Sec. 5.2).
+    """
+
+    n_sections: int = 3
+    damping: float = DEFAULT_DAMPING
+    kinetic: str = "lumped"
+    pam_model: str | None = None
+    ossicles: bool = True
+    buckling: bool = True
+
+    def __post_init__(self):
+        if isinstance(self.n_sections, bool) or not isinstance(self.n_sections, int) \
+                or self.n_sections < 1:
+            raise InputError("n_sections", self.n_sections, "an integer >= 1")
+        object.__setattr__(self, "damping", require_nonnegative("damping", self.damping))
+        if self.kinetic not in KINETIC_MODELS:
+            raise InputError("kinetic", self.kinetic, f"one of {list(KINETIC_MODELS)}")
+        if self.pam_model is not None and (not isinstance(self.pam_model, str)
+                                           or not self.pam_model):
+            raise InputError("pam_model", self.pam_model, "a PAM force model name")
+        for name in ("ossicles", "buckling"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(name, getattr(self, name), "true or false")
+
+    @classmethod
+    def from_keywords(cls, keywords: dict, field: str = "build") -> "ArmBuild":
+        """From a component's build table (values in SI); unknown keys name `field`."""
+        known = {f.name for f in fields(cls)}
+        for key, value in keywords.items():
+            if key not in known:
+                raise InputError(f"{field}.{key}", value, f"one of the arm build keys {sorted(known)}")
+        try:
+            return cls(**keywords)
+        except InputError as error:
+            raise InputError(f"{field}.{error.field}", error.value, error.expected) from None
+
+    def keywords(self) -> dict:
+        """The build table of this arm (every key, SI values)."""
+        return asdict(self)
+
+    def description(self) -> ArmDescription:
+        """The arm description: default_arm(n_sections) with the ossicles and PAM law chosen."""
+        description = with_ossicles(default_arm(self.n_sections), self.ossicles)
+        if self.pam_model is not None:
+            description = description.replace(pam_model=self.pam_model)
+        return description
+
+    def model(self) -> ArmModel:
+        """The arm's equations (pamarm.arm.dynamics.ArmModel, Seed Eqs. 6.22-6.31)."""
+        return ArmModel(self.description(), kinetic=self.kinetic, damping=self.damping,
+                        buckling=self.buckling)

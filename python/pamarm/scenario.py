@@ -16,8 +16,8 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import InputError
-from .units import P_ATM
+from .errors import InputError, require_bool, require_integer
+from .units import P_ATM, conversion, parse_unit, quantity
 
 OPTIMAL_PLAYBACK = "@optimal"
 """playback file = "@optimal": play what `pamarm optimize` computes for the [optimization]
@@ -132,8 +132,6 @@ def _assign(data, dotted, value, source, origin="variants"):
 
 
 def _quantity_seconds(source, key, value, positive=True, allow_zero=False):
-    from .cosim.unitconv import quantity
-
     seconds = quantity(value, "s", f"{source}: {key}")
     if (positive and seconds < 0) or (seconds == 0 and not allow_zero):
         raise ScenarioError(source, key, value, "a positive time (e.g. '1ms' or 0.001)")
@@ -152,10 +150,13 @@ def _check_keys(source, prefix, table, allowed):
             raise ScenarioError(source, f"{prefix}{key}", table[key], f"one of the keys {sorted(allowed)}")
 
 
-def _bool(source, key, value):
-    if not isinstance(value, bool):
-        raise ScenarioError(source, key, value, "true or false")
-    return value
+def _checked(source, validator, key, value, *args, **keywords):
+    """Run an errors.py validator (require_bool, require_integer, ...) on a scenario key;
+    its InputError becomes a ScenarioError that names the file."""
+    try:
+        return validator(key, value, *args, **keywords)
+    except InputError as error:
+        raise ScenarioError(source, key, error.value, error.expected) from None
 
 
 def _name(source, key, value):
@@ -224,7 +225,7 @@ def _parse_master(source, table):
         "stop_time": _quantity_seconds(source, "master.stop_time", table["stop_time"]),
         "start_time": _quantity_seconds(source, "master.start_time", table.get("start_time", 0.0),
                                         allow_zero=True),
-        "iterate": _bool(source, "master.iterate", table.get("iterate", False)),
+        "iterate": _checked(source, require_bool, "master.iterate", table.get("iterate", False)),
         "input_derivatives": table.get("input_derivatives", False),
         "order": table.get("order"),
         "output_interval": (None if "output_interval" not in table else
@@ -235,10 +236,8 @@ def _parse_master(source, table):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
             raise ScenarioError(source, f"master.{key}", value, "a positive number")
         result[key] = float(value)
-    iterations = table.get("max_iterations", 20)
-    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 2:
-        raise ScenarioError(source, "master.max_iterations", iterations, "an integer >= 2")
-    result["max_iterations"] = iterations
+    result["max_iterations"] = _checked(source, require_integer, "master.max_iterations",
+                                        table.get("max_iterations", 20), 2)
     if result["order"] is not None and (not isinstance(result["order"], list)
                                         or not all(isinstance(n, str) for n in result["order"])):
         raise ScenarioError(source, "master.order", result["order"], "a list of unit names")
@@ -278,9 +277,7 @@ def _parse_components(source, table):
         observe = spec.get("observe", [])
         if not isinstance(observe, list) or not all(isinstance(v, str) for v in observe):
             raise ScenarioError(source, f"{prefix}.observe", observe, "a list of variable names")
-        multiple = spec.get("step_multiple", 1)
-        if isinstance(multiple, bool) or not isinstance(multiple, int) or multiple < 1:
-            raise ScenarioError(source, f"{prefix}.step_multiple", multiple, "an integer >= 1")
+        multiple = _checked(source, require_integer, f"{prefix}.step_multiple", spec.get("step_multiple", 1), 1)
         components.append(Component(name, component, fmu, _table(source, f"{prefix}.build", spec.get("build", {})),
                                     version, fmi_type, _table(source, f"{prefix}.start", spec.get("start", {})),
                                     observe, multiple))
@@ -340,8 +337,7 @@ def _expand(spec, source, key):
     each = spec.get("each")
     if each is None:
         return [spec]
-    if isinstance(each, bool) or not isinstance(each, int) or each < 1:
-        raise ScenarioError(source, f"{key}.each", each, "an integer >= 1")
+    _checked(source, require_integer, f"{key}.each", each, 1)
     return [{k: (v.replace("{i}", str(i)) if isinstance(v, str) else v) for k, v in spec.items()}
             for i in range(1, each + 1)]
 
@@ -362,16 +358,14 @@ def _parse_connections(source, items, names):
                 if value.partition(".")[0] not in names:
                     raise ScenarioError(source, f"{key}.{end}", value, f"a variable of one of the units {names}")
             links.append(Link(spec["from"], spec["to"],
-                              _bool(source, f"{key}.loop_breaker", spec.get("loop_breaker", False)),
-                              _bool(source, f"{key}.check_units", spec.get("check_units", True))))
+                              _checked(source, require_bool, f"{key}.loop_breaker", spec.get("loop_breaker", False)),
+                              _checked(source, require_bool, f"{key}.check_units", spec.get("check_units", True))))
     return links
 
 
 def _parse_payload(source, table, names):
     if table is None:
         return None
-    from .cosim.unitconv import quantity
-
     table = _table(source, "payload", table)
     _check_keys(source, "payload.", table, {"mass", "target"})
     target = table.get("target")
@@ -454,8 +448,6 @@ def _parse_optimization(source, table):
 def stimulus_value(stimulus: Stimulus, key: str, default=None, unit_key="unit"):
     """A numeric option of a stimulus in its unit (strings such as '414kPa' converted;
     gauge = true adds the atmosphere to pressures)."""
-    from .cosim.unitconv import conversion, parse_unit, quantity
-
     value = stimulus.options.get(key, default)
     unit = stimulus.options.get(unit_key)
     field = f"stimuli.{stimulus.name}.{key}"
@@ -479,8 +471,6 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path) -> Path:
     parameter set named SSP_PARAMETER_SET, so ecos applies them all with
     `init(parameter_set="start")`.
     """
-    from .cosim.unitconv import quantity
-
     ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
           "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
           "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
@@ -565,8 +555,6 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path) -> Path:
 
 
 def _link_conversion(descriptions, link):
-    from .cosim.unitconv import conversion
-
     def unit(end):
         name, _, variable = end.partition(".")
         md = descriptions[name]

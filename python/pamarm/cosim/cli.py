@@ -6,7 +6,7 @@ from ..errors import InputError, PamarmError
 from ..scenario import export_ssp, load_scenario
 from .failures import CosimError
 from .runner import describe_failure, fmu_paths, run_scenario
-from .unitconv import quantity
+from ..units import quantity
 
 
 def _index(text: str) -> int:

@@ -14,7 +14,7 @@ import numpy as np
 
 from .element import Element
 from .failures import GraphError
-from .unitconv import conversion
+from ..units import conversion
 
 
 @dataclass(frozen=True)

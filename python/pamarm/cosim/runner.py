@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, require_integer
 from ..scenario import OPTIMAL_PLAYBACK, Scenario, ScenarioError, stimulus_value
 from .blocks import Constant, FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
 from .failures import CosimError
@@ -16,8 +16,7 @@ from .graph import System
 from .master import Master
 from .recorder import summary, write_results
 from .slaves import FmuSlave
-from ..units import P_ATM
-from .unitconv import quantity, to_si
+from ..units import P_ATM, quantity, to_si
 
 
 def fmu_paths(scenario: Scenario) -> dict:
@@ -47,9 +46,7 @@ def pressure_pid_block(name: str, options: dict, step: float):
     Pa), outputs u[1..n] (valve commands)."""
     from ..controllers import ControllerBlock, PressurePid
 
-    n = options["n"]
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise InputError(f"stimuli.{name}.n", n, "the number of PAMs (an integer >= 1)")
+    n = require_integer(f"stimuli.{name}.n", options["n"], 1, expected="the number of PAMs (an integer >= 1)")
     gains = {k: options[k] for k in ("kp", "ki", "kd", "filter_time", "tracking_time") if k in options}
     gains.setdefault("ki", 0.0)
     gains.setdefault("kd", 0.0)
@@ -65,9 +62,7 @@ def _actuated_arm(name: str, options: dict):
     from ..arm.dynamics import DEFAULT_DAMPING, ArmModel
     from ..plant import ActuatedArm
 
-    sections = options["n_sections"]
-    if isinstance(sections, bool) or not isinstance(sections, int) or sections < 1:
-        raise InputError(f"stimuli.{name}.n_sections", sections, "an integer >= 1")
+    sections = require_integer(f"stimuli.{name}.n_sections", options["n_sections"], 1)
     supply = quantity(options["supply_pressure"], "Pa", f"stimuli.{name}.supply_pressure")
     damping = float(options.get("damping", DEFAULT_DAMPING))
     return ActuatedArm(ArmModel(default_arm(sections), damping=damping), supply_pressure=supply)
@@ -221,8 +216,7 @@ def run_scenario(scenario: Scenario, out_dir=None, *, plots: bool = True, progre
     every = scenario.variants()
     chosen = range(len(every)) if variants is None else list(variants)
     for index in chosen:
-        if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < len(every):
-            raise InputError("variants", index, f"variant indices 0..{len(every) - 1}")
+        require_integer("variants", index, 0, len(every) - 1, expected=f"variant indices 0..{len(every) - 1}")
     for label, variant in (every[i] for i in chosen):
         if stop_time is not None:
             if not stop_time > variant.master["start_time"]:

@@ -23,7 +23,7 @@ from fmpy import fmi2, fmi3
 from ..errors import InputError
 from .element import Element
 from .failures import CosimError
-from .unitconv import quantity
+from ..units import quantity
 
 _STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 _REAL_TYPES = ("Real", "Float64")

@@ -18,11 +18,10 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, require_number
 from ..pam.geometry import internal_volume
 from ..pam.parameters import PamParameters
 from ..units import P_ATM
-from ._checks import require_number
 from ..numeric import is_symbolic
 from .gas import KAPPA_AIR, R_AIR, T_ROOM
 

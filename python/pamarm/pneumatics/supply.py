@@ -10,9 +10,8 @@ The tank is isothermal: dp/dt = R T / V (m_dot_compressor - m_dot_demand).
 
 from dataclasses import dataclass
 
-from ..errors import InputError
+from ..errors import InputError, require_number
 from ..units import P_ATM
-from ._checks import require_number
 from ..numeric import clip
 from .gas import R_AIR, T_ROOM, mass_flow_from_slm
 

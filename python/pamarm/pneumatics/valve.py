@@ -18,7 +18,7 @@ m_dot(p1, p2) = -m_dot(p2, p1), which is C^1 across p1 = p2 as well.
 from dataclasses import dataclass
 
 from ..units import P_ATM
-from ._checks import require_number
+from ..errors import require_number
 from ..numeric import clip, fmax, power, sqrt, where
 from .gas import RHO_ANR, T_ANR, T_ROOM
 

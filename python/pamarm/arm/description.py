@@ -11,7 +11,8 @@ import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from importlib import resources
 
-from ..errors import InputError, require_finite, require_nonnegative, require_positive
+from ..errors import (InputError, require_bool, require_finite, require_integer, require_nonnegative,
+                      require_positive)
 from ..units import G_STANDARD, parse_quantity
 
 PAYLOAD_PLACES = ("divider_centre", "tip")
@@ -94,9 +95,7 @@ def _parse_section(data, prefix: str) -> dict:
             values[key] = tuple(parse_quantity(a, "angle", f"{name}[{j}]")
                                 for j, a in enumerate(value))
         elif key == "ossicles":
-            if not isinstance(value, bool):
-                raise InputError(name, value, "true or false")
-            values[key] = value
+            values[key] = require_bool(name, value)
         else:
             if not isinstance(value, str) or not value:
                 raise InputError(name, value, "a PAM preset name")
@@ -239,8 +238,7 @@ def _arm_from_toml(data: dict) -> ArmDescription:
 
 def with_ossicles(description: ArmDescription, ossicles: bool = True) -> ArmDescription:
     """The same arm with the ossicle structure in every section, or removed (Seed Sec. 5.4)."""
-    if not isinstance(ossicles, bool):
-        raise InputError("ossicles", ossicles, "True or False")
+    require_bool("ossicles", ossicles)
     return description.replace(sections=tuple(s.replace(ossicles=ossicles)
                                               for s in description.sections))
 
@@ -251,8 +249,7 @@ def default_arm(n_sections: int = 3) -> ArmDescription:
     Sections beyond the listed ones continue the alternation of the last two (the seed's
     sections 1 and 3 alike, section 2 rotated so that PAM i2 lies on the negative x axis).
     """
-    if isinstance(n_sections, bool) or not isinstance(n_sections, int) or n_sections < 1:
-        raise InputError("n_sections", n_sections, "an integer >= 1")
+    require_integer("n_sections", n_sections, 1)
     text = resources.files("pamarm").joinpath("data/arm_default.toml").read_text()
     arm = _arm_from_toml(tomllib.loads(text))
     listed = arm.sections

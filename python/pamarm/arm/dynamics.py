@@ -18,7 +18,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError, require_finite, require_nonnegative
+from ..errors import InputError, require_bool, require_finite, require_integer, require_nonnegative
 from ..pam.models import check_model, force
 from ..pam.presets import load_preset
 from .buckling import buckling_load, unbraced_tension
@@ -76,17 +76,12 @@ class ArmModel:
             raise InputError("description", type(description).__name__, "an ArmDescription")
         if kinetic not in KINETIC_MODELS:
             raise InputError("kinetic", kinetic, f"one of {KINETIC_MODELS}")
-        if not isinstance(divider_rotation, bool):
-            raise InputError("divider_rotation", divider_rotation, "True or False")
-        if isinstance(quadrature_nodes, bool) or not isinstance(quadrature_nodes, int) \
-                or quadrature_nodes < 1:
-            raise InputError("quadrature_nodes", quadrature_nodes, "an integer >= 1")
+        require_bool("divider_rotation", divider_rotation)
+        require_integer("quadrature_nodes", quadrature_nodes, 1)
         self.description = description
         self.kinetic = kinetic
         self.divider_rotation = divider_rotation
-        if not isinstance(buckling, bool):
-            raise InputError("buckling", buckling, "True or False")
-        self.buckling = buckling
+        self.buckling = require_bool("buckling", buckling)
         self.quadrature_nodes = quadrature_nodes
         self.n_q = description.n_q
         self.damping = self._damping_vector(damping)

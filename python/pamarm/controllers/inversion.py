@@ -17,7 +17,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError, require_positive
+from ..errors import InputError, require_bool, require_positive
 from ..pneumatics.gas import R_AIR
 from ..pneumatics.valve import orifice_mass_flow, proportional_valve_flows
 from ..plant import ActuatedArm
@@ -47,8 +47,7 @@ class PressureInversion:
         self.dt = require_positive("dt", dt)
         self.time_constant = require_positive("time_constant", time_constant)
         self.limit = require_positive("limit", limit)
-        if not isinstance(gauge, bool):
-            raise InputError("gauge", gauge, "True or False")
+        require_bool("gauge", gauge)
         self.reference_offset = P_ATM if gauge else 0.0
 
     @cached_property

@@ -20,7 +20,7 @@ import numpy as np
 from fmpy import calloc, extract, free, read_model_description
 from fmpy import fmi2, fmi3
 
-from ..errors import InputError
+from ..errors import InputError, require_bool, require_integer
 from .element import Element
 from .failures import CosimError
 from ..units import quantity
@@ -165,15 +165,11 @@ class FmuSlave(Element):
             if variable.type in _REAL_TYPES:
                 converted[key] = quantity(value, variable_unit(variable), field)
             elif variable.type == "Boolean":
-                if not isinstance(value, bool):
-                    raise InputError(field, value, "true or false")
-                converted[key] = value
+                converted[key] = require_bool(field, value)
             elif variable.type == "String":
                 converted[key] = str(value)
             else:
-                if isinstance(value, bool) or not isinstance(value, int):
-                    raise InputError(field, value, "an integer")
-                converted[key] = value
+                converted[key] = require_integer(field, value)
         return converted
 
     # -- the element interface ------------------------------------------------------

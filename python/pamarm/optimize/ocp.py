@@ -25,7 +25,8 @@ from scipy.interpolate import CubicSpline
 
 from ..arm.kinematics import bending_vector
 from ..arm.statics import P_MAX_GAUGE, inverse_statics, static_balance
-from ..errors import InputError, NoSolutionError, require_finite, require_positive
+from ..errors import (InputError, NoSolutionError, require_bool, require_finite, require_integer,
+                      require_positive)
 from ..pam.metrics import free_length
 from ..plant import ActuatedArm
 from ..units import P_ATM
@@ -166,13 +167,10 @@ class ReachProblem:
             raise InputError("objective", objective, f"one of {OBJECTIVES}")
         for name, value, low in (("intervals", intervals, 2), ("degree", degree, 1),
                                  ("waypoints", waypoints, 0)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise InputError(name, value, f"an integer >= {low}")
+            require_integer(name, value, low)
         if hessian not in HESSIANS + ("limited-memory",):
             raise InputError("hessian", hessian, f"one of {HESSIANS + ('limited-memory',)}")
-        if not isinstance(compiled, bool):
-            raise InputError("compiled", compiled, "True or False")
-        self.compiled = compiled
+        self.compiled = require_bool("compiled", compiled)
         self.air_budget = None if air_budget is None else require_positive("air_budget",
                                                                            air_budget)
         self.plant, self.n = plant, plant.n

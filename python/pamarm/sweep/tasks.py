@@ -7,7 +7,7 @@ it must be deterministic so that a distributed sweep equals the serial one point
 import importlib
 from dataclasses import dataclass, field
 
-from ..errors import InputError
+from ..errors import InputError, require_bool, require_integer
 from ..units import parse_quantity
 
 SETTING_PREFIX = "set."
@@ -21,13 +21,9 @@ def convert_input(key: str, value, dimension: str):
             raise InputError(key, value, "a string")
         return value
     if dimension == "integer":
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise InputError(key, value, "an integer")
-        return value
+        return require_integer(key, value)
     if dimension == "boolean":
-        if not isinstance(value, bool):
-            raise InputError(key, value, "true or false")
-        return value
+        return require_bool(key, value)
     if dimension == "setting":
         return value
     return parse_quantity(value, dimension, key)

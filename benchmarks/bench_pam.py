@@ -6,11 +6,11 @@ Force evaluations per second are in bench_pam_models.py.
 
 import time
 
-from pamarm.pam.bench_data import read_force_map
+from pamarm.pam.bench_data import festo_force_map_path, read_force_map
 from pamarm.pam.identification import identify
 from pamarm.pam.structure_search import search_structures
 
-FESTO = "/work/shared/data/festo_dmsp20_300_force_map.csv"
+FESTO = festo_force_map_path()
 
 
 def best_time(fn, repeats):

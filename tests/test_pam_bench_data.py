@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from pamarm.errors import InputError, PamarmError
-from pamarm.pam.bench_data import read_force_map
+from pamarm.pam.bench_data import festo_force_map_path, read_force_map
 
-FESTO = "/work/shared/data/festo_dmsp20_300_force_map.csv"
+FESTO = festo_force_map_path()
 
 
 def write(tmp_path, text, name="map.csv"):

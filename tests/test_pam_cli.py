@@ -8,10 +8,11 @@ from pathlib import Path
 import pytest
 
 from pamarm.cli import main
+from pamarm.pam.bench_data import festo_force_map_path
 from pamarm.pam.metrics import blocked_force
 from pamarm.pam.presets import load_preset
 
-FESTO = "/work/shared/data/festo_dmsp20_300_force_map.csv"
+FESTO = str(festo_force_map_path())
 ENTRY_POINT = Path(sys.executable).with_name("pamarm")
 
 

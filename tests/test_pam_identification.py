@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from pamarm.errors import InputError
-from pamarm.pam.bench_data import read_force_map
+from pamarm.pam.bench_data import festo_force_map_path, read_force_map
 from pamarm.pam.identification import all_structures, fit_errors, identify, parse_powers
 from pamarm.pam.models import force
 from pamarm.pam.presets import load_preset
 from pamarm.pam.structure_search import search_structures
 
-FESTO = "/work/shared/data/festo_dmsp20_300_force_map.csv"
+FESTO = festo_force_map_path()
 PRESSURES = np.arange(3, 9) * 68.95e3
 CONTRACTIONS = np.linspace(0.0, 0.30, 13)
 

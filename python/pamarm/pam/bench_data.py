@@ -7,12 +7,16 @@ comments, then one CSV table whose column names carry their unit after the last 
 direction column (loading/unloading). Pressures are gauge unless the header says
 `pressure_reference=absolute`. Every malformed entry raises one InputError naming the file,
 the line, the column and the value.
+
+The package ships one measured map, the Festo DMSP-20-300 (Martens and Boblan, Actuators
+2017, Appendix A1): `festo_force_map_path()` finds it wherever pamarm is installed.
 """
 
 import csv
 import math
 import re
 from dataclasses import dataclass, field, replace
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +44,8 @@ _COLUMN_DIMENSIONS = {
 }
 _UNIT_ALIASES = {"percent": "%", "pct": "%", "1": ""}
 DIRECTIONS = ("loading", "unloading")
+FESTO_FORCE_MAP = "festo_dmsp20_300_force_map.csv"
+"""File name, in pamarm's package data, of the measured Festo DMSP-20-300 force map."""
 
 
 @dataclass(frozen=True)
@@ -109,6 +115,15 @@ class ForceMap:
         if self.direction is not None:
             frame["direction"] = self.direction
         return frame
+
+
+def festo_force_map_path() -> Path:
+    """Path of the shipped Festo DMSP-20-300 force map (`# key=value` header, then the CSV table).
+
+    The tests, docs and benchmarks read this file; found through importlib.resources so that
+    it works from a checkout and from an installed wheel alike (pamarm installs as files).
+    """
+    return Path(resources.files("pamarm").joinpath("data", FESTO_FORCE_MAP))
 
 
 def _mean_by_length(lengths, forces):

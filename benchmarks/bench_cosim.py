@@ -65,8 +65,8 @@ def arm_real_time_factor():
     8 s: fill, hold and exhaust) = supply + 9 valves + 9 chambers + 3-section arm at 1 ms."""
     import tempfile
 
-    from pamarm.cosim.runner import run_scenario
-    from pamarm.scenario import load_scenario
+    from pamarm.scenarios.runner import run_scenario
+    from pamarm.scenarios.spec import load_scenario
 
     path = Path(__file__).resolve().parents[1] / "scenarios" / "three_section_motions.toml"
     scenario = load_scenario(path)

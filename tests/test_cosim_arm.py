@@ -13,10 +13,10 @@ from pamarm.arm.dynamics import ArmModel
 from pamarm.cosim import CosimError, FmuSlave, Master, System
 from pamarm.cosim.element import Element
 from pamarm.cosim.recorder import read_results
-from pamarm.cosim.runner import build_system, fmu_paths, master_for, run_scenario
+from pamarm.scenarios.runner import build_system, fmu_paths, master_for, run_scenario
 from pamarm.fmu import build_fmu
 from pamarm.plant import ActuatedArm
-from pamarm.scenario import load_scenario
+from pamarm.scenarios.spec import load_scenario
 from pamarm.units import P_ATM
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -89,7 +89,7 @@ def test_failing_scenario_run_writes_the_results_up_to_the_failure_marked_incomp
     text = (SCENARIOS / "valve_step.toml").read_text()
     text = text.replace('order = ["cmd", "supply", "chamber", "valve"]',
                         'order = ["cmd", "length", "supply", "chamber", "valve"]')
-    text += ('\n[stimuli.length]\ntype = "ramp"\nstart_time = "0.2s"\nduration = "0.1s"\n'
+    text += ('\n[blocks.length]\ntype = "ramp"\nstart_time = "0.2s"\nduration = "0.1s"\n'
              'initial = "27cm"\nfinal = "-1cm"\nunit = "m"\n\n'
              '[[connections]]\nfrom = "length.y"\nto = "chamber.L"\n')
     path = tmp_path / "broken.toml"

@@ -84,13 +84,13 @@ def test_unknown_start_value_unit_mismatch_and_feedthrough_loop_are_refused():
 
 
 def _valve_step_errors(algorithm, steps, order):
-    from pamarm.cosim.runner import build_system, fmu_paths, master_for
+    from pamarm.scenarios.runner import build_system, fmu_paths, master_for
     from pamarm.pam.presets import load_preset
     from pamarm.pneumatics.chamber import ChamberParameters
     from pamarm.pneumatics.supply import RegulatedSupply
     from pamarm.pneumatics.system import pneumatic_system
     from pamarm.pneumatics.valve import mpye_class_valve
-    from pamarm.scenario import load_scenario
+    from pamarm.scenarios.spec import load_scenario
 
     scenario = load_scenario(SCENARIOS / "valve_step.toml")
     pam = load_preset("small_contractile_1cm")

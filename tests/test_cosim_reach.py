@@ -11,9 +11,9 @@ from pamarm.arm.description import default_arm
 from pamarm.arm.dynamics import ArmModel
 from pamarm.arm.statics import inverse_statics
 from pamarm.cosim.recorder import read_results
-from pamarm.cosim.runner import run_scenario
+from pamarm.scenarios.runner import run_scenario
 from pamarm.errors import InputError
-from pamarm.scenario import load_scenario, parse_scenario
+from pamarm.scenarios.spec import load_scenario, parse_scenario
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "section_setpoint_playback.toml"
 
@@ -33,10 +33,10 @@ def test_reach_target_playback_through_pressure_pids_reaches_the_inverse_statics
     assert 0.3 * target.pressures[0] < halfway["chamber1.p_gauge"] < 0.7 * target.pressures[0]
 
 
-def test_pressure_pid_stimulus_is_validated():
-    data = {"master": {"stop_time": 1.0}, "stimuli": {"pid": {"type": "pressure_pid", "kp": 1e-5}}}
-    with pytest.raises(InputError, match=r"stimuli.pid.n=None: expected a value"):
+def test_pressure_pid_block_is_validated():
+    data = {"master": {"stop_time": 1.0}, "blocks": {"pid": {"type": "pressure_pid", "kp": 1e-5}}}
+    with pytest.raises(InputError, match=r"blocks.pid.n=None: expected a value"):
         parse_scenario(data)
-    data["stimuli"]["pid"]["gain"] = 1.0
-    with pytest.raises(InputError, match=r"stimuli.pid.gain"):
+    data["blocks"]["pid"]["gain"] = 1.0
+    with pytest.raises(InputError, match=r"blocks.pid.gain"):
         parse_scenario(data)

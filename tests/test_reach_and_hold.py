@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 
 from pamarm.cosim.recorder import read_results
-from pamarm.cosim.runner import run_scenario
-from pamarm.scenario import load_scenario
+from pamarm.scenarios.runner import run_scenario
+from pamarm.scenarios.spec import load_scenario
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "reach_and_hold.toml"
 TARGET = np.array([0.10, 0.03, 0.82])

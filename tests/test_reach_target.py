@@ -7,8 +7,8 @@ import numpy as np
 import pandas as pd
 
 from pamarm.cosim.recorder import read_results
-from pamarm.cosim.runner import run_scenario
-from pamarm.scenario import load_scenario
+from pamarm.scenarios.runner import run_scenario
+from pamarm.scenarios.spec import load_scenario
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "reach_target.toml"
 

@@ -8,7 +8,7 @@ import pytest
 from pamarm.cli import main
 from pamarm.cosim.recorder import read_results
 from pamarm.errors import InputError
-from pamarm.scenario import ScenarioError, load_scenario
+from pamarm.scenarios.spec import ScenarioError, load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -21,20 +21,20 @@ algorithm = "jacobi"
 step = "10ms"
 stop_time = "1s"
 
-[stimuli.cmd]
+[blocks.cmd]
 type = "step"
 time = "0.2s"
 initial = 0
 final = "60psi"
 unit = "kPa"
 
-[stimuli.gain]
+[blocks.gain]
 type = "sum"
 inputs = 1
 weights = [2.0]
 unit = "Pa"
 
-[stimuli.ramp]
+[blocks.ramp]
 type = "ramp"
 start_time = 0
 duration = "500ms"
@@ -55,7 +55,7 @@ x = "ramp.y"
 y = "gain.y"
 
 [variants]
-"stimuli.cmd.time" = ["0.2s", "0.5s"]
+"blocks.cmd.time" = ["0.2s", "0.5s"]
 """
 
 
@@ -84,8 +84,8 @@ def test_blocks_only_scenario_runs_through_the_cli_with_units_variants_and_plots
     (("algorithm = \"jacobi\"", "algorithm = \"runge\""), r"s.toml: master.algorithm='runge': expected one of"),
     (("step = \"10ms\"", "step = \"10kg\""), r"s.toml: master.step='10kg': expected a quantity convertible to s"),
     (("stop_time = \"1s\"", "stop_time = -1"), r"master.stop_time=-1: expected a positive time"),
-    (("type = \"ramp\"", "type = \"sawtooth\""), r"stimuli.ramp.type='sawtooth': expected one of"),
-    (("final = \"2cm\"", "finale = \"2cm\""), r"stimuli.ramp.finale='2cm': expected one of the keys"),
+    (("type = \"ramp\"", "type = \"sawtooth\""), r"blocks.ramp.type='sawtooth': expected one of"),
+    (("final = \"2cm\"", "finale = \"2cm\""), r"blocks.ramp.finale='2cm': expected one of the keys"),
     (("to = \"gain.in1\"", "to = \"nothing.in1\""), r"connections\[0\].to='nothing.in1': expected a variable of one of the units"),
     (("[[plots]]\nkind = \"xy\"", "[[plots]]\nkind = \"pie\""), r"plots\[1\].kind='pie'"),
     (("[variants]", "[variantz]"), r"s.toml: variantz="),
@@ -100,7 +100,7 @@ def test_malformed_scenarios_name_the_file_the_key_and_the_expectation(tmp_path,
 def test_cli_turns_scenario_errors_into_exit_status_2(tmp_path, capsys):
     path = write(tmp_path, BLOCKS_ONLY.replace('final = "60psi"', 'final = "60 furlongs"'))
     assert main(["run", str(path), "--out", str(tmp_path)]) == 2
-    assert "stimuli.cmd.final" in capsys.readouterr().err
+    assert "blocks.cmd.final" in capsys.readouterr().err
 
 
 def test_unit_mismatch_in_a_scenario_is_refused_before_running(tmp_path, capsys):
@@ -138,7 +138,7 @@ def test_optimization_targets_and_payload_are_validated(tmp_path):
 @pytest.mark.parametrize("path", sorted(SCENARIOS.glob("*.toml")), ids=lambda p: p.name)
 def test_shipped_scenarios_are_valid(path):
     scenario = load_scenario(path)
-    assert scenario.components or scenario.stimuli
+    assert scenario.components or scenario.blocks
     assert len(scenario.variants()) >= 1
 
 
@@ -160,7 +160,7 @@ def test_an_animation_plot_writes_a_gif_frame_per_fps_of_simulated_time(tmp_path
     import pandas as pd
     from PIL import Image
 
-    from pamarm.cosim.runner import make_plots
+    from pamarm.scenarios.plots import make_plots
 
     head = BLOCKS_ONLY[:BLOCKS_ONLY.index("[[plots]]")]
     scenario = load_scenario(write(tmp_path, head + '[[plots]]\nkind = "animation"\nunit = "arm"\nfps = 5\n'))
@@ -183,7 +183,7 @@ def test_an_animation_of_sparse_rows_still_plays_at_real_time(tmp_path):
     import pandas as pd
     from PIL import Image
 
-    from pamarm.cosim.runner import make_plots
+    from pamarm.scenarios.plots import make_plots
 
     head = BLOCKS_ONLY[:BLOCKS_ONLY.index("[[plots]]")]
     scenario = load_scenario(write(tmp_path, head + '[[plots]]\nkind = "animation"\nunit = "arm"\n'))

@@ -10,10 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pamarm.cosim.runner import fmu_paths, run_scenario
+from pamarm.scenarios.runner import fmu_paths, run_scenario
 from pamarm.pam.presets import load_preset
 from pamarm.pneumatics.chamber import chamber_volume
-from pamarm.scenario import SSP_PARAMETER_SET, export_ssp, load_scenario
+from pamarm.scenarios.spec import load_scenario
+from pamarm.scenarios.ssp import SSP_PARAMETER_SET, export_ssp
 
 SCENARIO = """
 [scenario]
@@ -31,7 +32,7 @@ component = "proportional_valve"
 component = "pam_chamber"
 build = { preset = "small_contractile_1cm" }
 start = { V_tubing = "2cm3" }
-[stimuli.cmd]
+[blocks.cmd]
 type = "constant"
 value = 0.4
 unit = "1"

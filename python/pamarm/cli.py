@@ -12,7 +12,7 @@ import sys
 
 from .errors import PamarmError
 
-COMMAND_GROUPS = ["pam", "arm", "fmu", "cosim", "optimize", "sweep"]
+COMMAND_GROUPS = ["pam", "arm", "fmu", "scenarios", "sweep"]
 """Modules pamarm.<name>.cli that register subcommands; missing ones are skipped."""
 
 

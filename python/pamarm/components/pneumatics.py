@@ -56,6 +56,8 @@ def _finite(expression):
 
 
 _PRESSURE = dict(unit="Pa", display_unit="kPa")
+DEFAULT_SUPPLY_PRESSURE = P_ATM + 0.55e6
+"""Absolute pressure (Pa) of a regulated supply built without one (550 kPa gauge)."""
 _MASS = dict(unit="kg", display_unit="g")
 _NORMAL_VOLUME = "air drawn as normal volume (DIN 1343: 0 degC, 101325 Pa)"
 
@@ -155,7 +157,7 @@ def proportional_valve_component(valve: ValveParameters | None = None) -> Compon
     inputs = [Variable("u", "1", "spool command: +1 supply -> chamber, -1 chamber -> exhaust",
                        0.0, min=-1.0, max=1.0),
               Variable("p_supply", description="supply absolute pressure",
-                       start=P_ATM + 0.55e6, min=0.0, **_PRESSURE),
+                       start=DEFAULT_SUPPLY_PRESSURE, min=0.0, **_PRESSURE),
               Variable("p_chamber", description="chamber absolute pressure", start=P_ATM,
                        min=0.0, **_PRESSURE)]
     states = [Variable("spool", "1", "normalized spool position", 0.0, min=-1.0, max=1.0)]
@@ -243,7 +245,7 @@ def chamber_component(chamber: ChamberParameters) -> Component:
 
 
 @register("regulated_supply")
-def _regulated_supply(pressure=P_ATM + 0.55e6):
+def _regulated_supply(pressure=DEFAULT_SUPPLY_PRESSURE):
     """Factory: regulated supply at an absolute pressure (Pa)."""
     return regulated_supply_component(RegulatedSupply(pressure=pressure))
 

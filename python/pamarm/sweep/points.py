@@ -24,14 +24,11 @@ def pam_metrics(preset: str, pressure: float, model: str = "force_balance",
 
 
 @lru_cache(maxsize=16)
-def _arm_model(n_sections: int, ossicles: bool, buckling: bool, damping: float = 0.0):
+def _arm_model(n_sections: int, ossicles: bool, buckling: bool):
     """One ArmModel per arm variant and worker process (building it costs more than a solve)."""
-    from ..arm.description import default_arm
-    from ..arm.dynamics import ArmModel
-    from ..arm.experiments import with_ossicles
+    from ..arm.build import ArmBuild
 
-    return ArmModel(with_ossicles(default_arm(n_sections), ossicles), buckling=buckling,
-                    damping=damping)
+    return ArmBuild(n_sections, damping=0.0, ossicles=ossicles, buckling=buckling).model()
 
 
 def arm_statics(pressure: float, active_pam: int = 0, payload: float = 0.0,
@@ -67,7 +64,7 @@ def arm_workspace(payload: float = 0.0, ossicles: bool = True, n_sections: int =
 def _scenario_for(scenario: str, settings: dict):
     """The scenario file with the point's set.<key> overrides applied."""
     from ..errors import InputError
-    from ..scenario import load_scenario
+    from ..scenarios.spec import load_scenario
     from .tasks import SETTING_PREFIX
 
     base = load_scenario(scenario)
@@ -87,7 +84,7 @@ def _fmu_key(component) -> str:
 def ship_fmus(spec) -> dict:
     """Build (cached) every FMU the sweep's points need, once, on the client; the bytes go
     to the workers, which then never build."""
-    from ..cosim.runner import fmu_paths
+    from ..scenarios.runner import fmu_paths
 
     shipped = {}
     for point in spec.points:
@@ -124,7 +121,7 @@ def cosim_scenario(scenario: str, stop_time: float | None = None, shipped: dict 
                    **settings) -> dict:
     """Co-simulate a scenario with set.<key> overrides; the final value of every recorded
     signal ("final.<signal>"), whether the run completed, how many FMUs came shipped."""
-    from ..cosim.runner import run_scenario
+    from ..scenarios.runner import run_scenario
 
     variant = _scenario_for(scenario, settings)
     used = _use_shipped(variant, shipped or {})
@@ -139,13 +136,13 @@ def cosim_scenario(scenario: str, stop_time: float | None = None, shipped: dict 
 
 @lru_cache(maxsize=4)
 def _reach_problem(n_sections: int, intervals: int, objective: str):
-    """One collocation NLP per arm and discretization and worker process (built once)."""
-    from ..arm.description import default_arm
-    from ..arm.dynamics import DEFAULT_DAMPING, ArmModel
+    """One collocation NLP per arm and discretization and worker process (built once), on
+    the arm FMU's default build."""
+    from ..arm.build import ArmBuild
     from ..optimize import ReachProblem
     from ..plant import ActuatedArm
 
-    plant = ActuatedArm(ArmModel(default_arm(n_sections), damping=DEFAULT_DAMPING))
+    plant = ActuatedArm.from_build(ArmBuild(n_sections))
     return ReachProblem(plant, intervals, objective=objective)
 
 

@@ -1,7 +1,7 @@
-"""Scenario files (TOML): what to co-simulate, how, and what to write; validation; SSP export.
+"""Scenario files (TOML): what to co-simulate, how, and what to write; their validation.
 
 A scenario names components (a registered component built to an FMU, or an FMU file, with
-build keywords and start values), Python stimuli and controllers, connections, master
+build keywords and start values), Python blocks (sources and controllers), connections, master
 settings, the payload, outputs and plots, optional optimization targets and variants (a
 product of alternative values for dotted keys). scenarios/README.md documents every key.
 Every validation error names the file, the key and what was expected.
@@ -11,28 +11,25 @@ import copy
 import itertools
 import math
 import tomllib
-import xml.etree.ElementTree as ET
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import InputError, require_bool, require_integer
-from .units import P_ATM, conversion, parse_unit, quantity
+from ..errors import InputError, require_bool, require_integer
+from ..units import P_ATM, conversion, parse_unit, quantity
 
 OPTIMAL_PLAYBACK = "@optimal"
 """playback file = "@optimal": play what `pamarm optimize` computes for the [optimization]
-targets, solved just before the co-simulation (pamarm.cosim.runner.play_optimal)."""
+targets, solved just before the co-simulation (pamarm.scenarios.optimal.play_optimal)."""
 
-STIMULUS_TYPES = ("constant", "step", "ramp", "table", "csv", "playback", "pid", "pressure_pid",
-                  "pressure_loop", "tip_cascade",
-                  "state_feedback", "sum")
+BLOCK_TYPES = ("constant", "step", "ramp", "table", "csv", "playback", "pid", "pressure_pid",
+               "pressure_loop", "tip_cascade", "state_feedback", "sum")
+"""Kinds of [blocks.*]: sources, controllers (pressure_loop and tip_cascade are designed on
+the scenario's own plant: its arm component and regulated supply) and sums."""
 PLOT_KINDS = ("timeseries", "xy", "arm3d", "animation")
 DEFAULT_FPS = 10
 """Frames per second of simulated time (and of playback) of an "animation" plot."""
 MAX_FPS = 50
-SSP_PARAMETER_SET = "start"
-"""Name of every component's parameter set in an exported SSP (ecos applies one name at init)."""
-_TOP_KEYS = {"scenario", "master", "components", "stimuli", "connections", "payload", "outputs",
+_TOP_KEYS = {"scenario", "master", "components", "blocks", "connections", "payload", "outputs",
              "plots", "optimization", "variants"}
 
 
@@ -44,7 +41,7 @@ class ScenarioError(InputError):
 
 
 @dataclass
-class Component:
+class ComponentSpec:
     """An FMU in the scenario: from the registry (`component` + `build`) or a file (`fmu`)."""
 
     name: str
@@ -59,7 +56,7 @@ class Component:
 
 
 @dataclass
-class Stimulus:
+class BlockSpec:
     """A Python block: a source, a controller or a sum; `options` are its keywords."""
 
     name: str
@@ -86,7 +83,7 @@ class Scenario:
     description: str
     master: dict
     components: list
-    stimuli: list
+    blocks: list
     connections: list
     payload: dict | None
     outputs: dict
@@ -188,13 +185,13 @@ def parse_scenario(data: dict, path=Path("<scenario>")) -> Scenario:
         raise ScenarioError(source, "scenario.name", name, "a non-empty string")
     master = _parse_master(source, _table(source, "master", data.get("master", {})))
     components = _parse_components(source, _table(source, "components", data.get("components", {})))
-    stimuli = _parse_stimuli(source, _table(source, "stimuli", data.get("stimuli", {})))
-    names = [c.name for c in components] + [s.name for s in stimuli]
+    blocks = _parse_blocks(source, _table(source, "blocks", data.get("blocks", {})))
+    names = [c.name for c in components] + [s.name for s in blocks]
     duplicated = sorted({n for n in names if names.count(n) > 1})
     if duplicated:
-        raise ScenarioError(source, "components/stimuli", duplicated, "unit names used once")
+        raise ScenarioError(source, "components/blocks", duplicated, "unit names used once")
     if not names:
-        raise ScenarioError(source, "components", {}, "at least one component or stimulus")
+        raise ScenarioError(source, "components", {}, "at least one component or block")
     connections = _parse_connections(source, data.get("connections", []), names)
     payload = _parse_payload(source, data.get("payload"), names)
     outputs = _parse_outputs(source, _table(source, "outputs", data.get("outputs", {})), name)
@@ -204,12 +201,12 @@ def parse_scenario(data: dict, path=Path("<scenario>")) -> Scenario:
     for key, values in variants.items():
         if not isinstance(values, list) or not values:
             raise ScenarioError(source, f"variants.{key!r}", values, "a non-empty list of alternative values")
-    return Scenario(source, name, head.get("description", ""), master, components, stimuli,
+    return Scenario(source, name, head.get("description", ""), master, components, blocks,
                     connections, payload, outputs, plots, optimization, dict(variants), data)
 
 
 def _parse_master(source, table):
-    from .cosim.master import ALGORITHMS
+    from ..cosim.master import ALGORITHMS
 
     _check_keys(source, "master.", table, {"algorithm", "step", "stop_time", "start_time", "iterate",
                                           "rtol", "atol", "max_iterations", "order", "output_interval",
@@ -278,13 +275,13 @@ def _parse_components(source, table):
         if not isinstance(observe, list) or not all(isinstance(v, str) for v in observe):
             raise ScenarioError(source, f"{prefix}.observe", observe, "a list of variable names")
         multiple = _checked(source, require_integer, f"{prefix}.step_multiple", spec.get("step_multiple", 1), 1)
-        components.append(Component(name, component, fmu, _table(source, f"{prefix}.build", spec.get("build", {})),
+        components.append(ComponentSpec(name, component, fmu, _table(source, f"{prefix}.build", spec.get("build", {})),
                                     version, fmi_type, _table(source, f"{prefix}.start", spec.get("start", {})),
                                     observe, multiple))
     return components
 
 
-_STIMULUS_KEYS = {
+_BLOCK_KEYS = {
     "constant": {"value", "values", "unit", "gauge"},
     "step": {"time", "initial", "final", "unit", "gauge", "output"},
     "ramp": {"start_time", "duration", "initial", "final", "unit", "gauge", "output"},
@@ -293,23 +290,23 @@ _STIMULUS_KEYS = {
     "playback": {"file", "columns", "time_column", "units", "interpolation"},
     "pid": {"kp", "ki", "kd", "filter_time", "output_min", "output_max", "unit_in", "unit_out", "bias"},
     "pressure_pid": {"n", "kp", "ki", "kd", "filter_time", "tracking_time"},
-    "pressure_loop": {"n_sections", "supply_pressure", "time_constant", "damping"},
-    "tip_cascade": {"n_sections", "supply_pressure", "plan", "damping"},
+    "pressure_loop": {"arm", "supply", "time_constant"},
+    "tip_cascade": {"arm", "supply", "plan"},
     "state_feedback": {"gain", "lqr", "states", "commands", "x_ref", "u_ref", "state_units", "command_units"},
     "sum": {"inputs", "weights", "unit", "output"},
 }
 
 
-def _parse_stimuli(source, table):
-    stimuli = []
+def _parse_blocks(source, table):
+    blocks = []
     for name, spec in table.items():
-        prefix = f"stimuli.{name}"
+        prefix = f"blocks.{name}"
         _name(source, prefix, name)
         spec = dict(_table(source, prefix, spec))
         kind = spec.pop("type", None)
-        if kind not in STIMULUS_TYPES:
-            raise ScenarioError(source, f"{prefix}.type", kind, f"one of {list(STIMULUS_TYPES)}")
-        _check_keys(source, prefix + ".", spec, _STIMULUS_KEYS[kind])
+        if kind not in BLOCK_TYPES:
+            raise ScenarioError(source, f"{prefix}.type", kind, f"one of {list(BLOCK_TYPES)}")
+        _check_keys(source, prefix + ".", spec, _BLOCK_KEYS[kind])
         for key in ("file", "plan"):
             if key in spec and spec[key] != OPTIMAL_PLAYBACK:
                 file = Path(spec[key]) if Path(spec[key]).is_absolute() else source.parent / spec[key]
@@ -319,8 +316,8 @@ def _parse_stimuli(source, table):
         required = {"constant": (), "step": ("time", "final"), "ramp": ("duration", "final"),
                     "table": ("times", "values"), "csv": ("file",), "playback": ("file",),
                     "pid": ("kp",), "pressure_pid": ("n", "kp"),
-                    "pressure_loop": ("n_sections", "supply_pressure"),
-                    "tip_cascade": ("n_sections", "supply_pressure", "plan"), "state_feedback": ("states", "commands"), "sum": ("inputs",)}[kind]
+                    "pressure_loop": (), "tip_cascade": ("plan",),
+                    "state_feedback": ("states", "commands"), "sum": ("inputs",)}[kind]
         for key in required:
             if key not in spec:
                 raise ScenarioError(source, f"{prefix}.{key}", None, f"a value (required for type {kind!r})")
@@ -328,8 +325,8 @@ def _parse_stimuli(source, table):
             raise ScenarioError(source, prefix, sorted(spec), "exactly one of 'value' or 'values'")
         if kind == "state_feedback" and ("gain" in spec) == ("lqr" in spec):
             raise ScenarioError(source, prefix, sorted(spec), "exactly one of 'gain' or 'lqr'")
-        stimuli.append(Stimulus(name, kind, spec))
-    return stimuli
+        blocks.append(BlockSpec(name, kind, spec))
+    return blocks
 
 
 def _expand(spec, source, key):
@@ -422,17 +419,25 @@ def _parse_plots(source, items):
     return plots
 
 
+DEFAULT_INTERVALS = 50
+"""Collocation intervals of a reach when optimization.intervals is not given."""
+
+
 def _parse_optimization(source, table):
+    """The [optimization] table: targets in time order (time in s, tip_position in m or
+    section_angles), intervals an integer >= 2."""
     if table is None:
         return None
     table = _table(source, "optimization", table)
-    _check_keys(source, "optimization.", table, {"targets", "weights", "horizon", "intervals"})
+    _check_keys(source, "optimization.", table, {"targets", "intervals"})
     targets = table.get("targets")
     if not isinstance(targets, list) or not targets:
         raise ScenarioError(source, "optimization.targets", targets, "a non-empty array of target tables")
+    parsed = []
     for number, target in enumerate(targets):
         key = f"optimization.targets[{number}]"
         target = _table(source, key, target)
+        _check_keys(source, f"{key}.", target, {"time", "tip_position", "section_angles"})
         if "time" not in target:
             raise ScenarioError(source, f"{key}.time", None, "the time at which the target holds")
         position = target.get("tip_position")
@@ -440,130 +445,32 @@ def _parse_optimization(source, table):
         if position is None and angles is None:
             raise ScenarioError(source, key, sorted(target), "tip_position = [x, y, z] or section_angles")
         if position is not None and (not isinstance(position, list) or len(position) != 3
-                                     or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in position)):
+                                     or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                and math.isfinite(v) for v in position)):
             raise ScenarioError(source, f"{key}.tip_position", position, "three finite numbers in m")
-    return table
+        parsed.append({**target, "time": _quantity_seconds(source, f"{key}.time", target["time"])})
+    parsed.sort(key=lambda t: t["time"])
+    for earlier, later in zip(parsed, parsed[1:]):
+        if later["time"] == earlier["time"]:
+            raise ScenarioError(source, "optimization.targets", [t["time"] for t in parsed],
+                                "targets at distinct times")
+    intervals = _checked(source, require_integer, "optimization.intervals",
+                         table.get("intervals", DEFAULT_INTERVALS), 2)
+    return {"targets": parsed, "intervals": intervals}
 
 
-def stimulus_value(stimulus: Stimulus, key: str, default=None, unit_key="unit"):
-    """A numeric option of a stimulus in its unit (strings such as '414kPa' converted;
+def block_value(block: BlockSpec, key: str, default=None, unit_key="unit"):
+    """A numeric option of a block in its unit (strings such as '414kPa' converted;
     gauge = true adds the atmosphere to pressures)."""
-    value = stimulus.options.get(key, default)
-    unit = stimulus.options.get(unit_key)
-    field = f"stimuli.{stimulus.name}.{key}"
+    value = block.options.get(key, default)
+    unit = block.options.get(unit_key)
+    field = f"blocks.{block.name}.{key}"
     if isinstance(value, list):
-        return [stimulus_value(Stimulus(stimulus.name, stimulus.type, {**stimulus.options, key: v}), key,
+        return [block_value(BlockSpec(block.name, block.type, {**block.options, key: v}), key,
                                unit_key=unit_key) for v in value]
     number = quantity(value, unit, field)
-    if stimulus.options.get("gauge"):
+    if block.options.get("gauge"):
         if not unit or parse_unit(unit).exponents != parse_unit("Pa").exponents:
-            raise InputError(f"stimuli.{stimulus.name}.gauge", True, "a pressure unit (gauge adds the atmosphere)")
+            raise InputError(f"blocks.{block.name}.gauge", True, "a pressure unit (gauge adds the atmosphere)")
         number += conversion("Pa", unit)[0] * P_ATM
     return number
-
-
-def export_ssp(scenario: Scenario, fmu_paths: dict, out_path) -> Path:
-    """Write the scenario as an SSP archive: SystemStructure.ssd, the FMUs in resources/, the
-    start values as parameter bindings, unit conversions as linear transformations.
-
-    Only constant stimuli can be expressed (as parameter bindings of the inputs they drive);
-    other Python blocks raise InputError naming them. Every component's bindings form a
-    parameter set named SSP_PARAMETER_SET, so ecos applies them all with
-    `init(parameter_set="start")`.
-    """
-    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
-          "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
-          "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
-    for prefix, uri in ns.items():
-        ET.register_namespace(prefix, uri)
-    constants = {s.name: s for s in scenario.stimuli if s.type == "constant"}
-    others = [s.name for s in scenario.stimuli if s.type != "constant"]
-    if others:
-        raise InputError("ssp export", others, "a scenario whose stimuli are all constants (Python blocks have no FMU)")
-    from fmpy import read_model_description
-
-    descriptions = {c.name: read_model_description(str(fmu_paths[c.name])) for c in scenario.components}
-    root = ET.Element(f"{{{ns['ssd']}}}SystemStructureDescription", {"version": "1.0", "name": scenario.name})
-    system = ET.SubElement(root, f"{{{ns['ssd']}}}System", {"name": scenario.name})
-    elements = ET.SubElement(system, f"{{{ns['ssd']}}}Elements")
-    bound = {c.name: dict(c.start) for c in scenario.components}
-    for link in scenario.connections:
-        unit, _, variable = link.source.partition(".")
-        if unit in constants:
-            stimulus = constants[unit]
-            values = stimulus.options.get("values", {"value": stimulus.options.get("value")})
-            target_unit, _, target_var = link.target.partition(".")
-            bound[target_unit][target_var] = values[variable] if isinstance(values, dict) else values
-    if scenario.payload:
-        unit, _, variable = scenario.payload["target"].partition(".")
-        bound[unit][variable] = scenario.payload["mass"]
-    for component in scenario.components:
-        md = descriptions[component.name]
-        variables = {v.name: v for v in md.modelVariables}
-        element = ET.SubElement(elements, f"{{{ns['ssd']}}}Component", {
-            "name": component.name, "type": "application/x-fmu-sharedlibrary",
-            "source": f"resources/{component.name}.fmu"})
-        connectors = ET.SubElement(element, f"{{{ns['ssd']}}}Connectors")
-        for v in md.modelVariables:
-            if v.causality in ("input", "output") and v.type in ("Real", "Float64"):
-                connector = ET.SubElement(connectors, f"{{{ns['ssd']}}}Connector",
-                                          {"name": v.name, "kind": v.causality})
-                attributes = {"unit": v.unit} if v.unit else {}
-                ET.SubElement(connector, f"{{{ns['ssc']}}}Real", attributes)
-        if bound[component.name]:
-            bindings = ET.SubElement(element, f"{{{ns['ssd']}}}ParameterBindings")
-            binding = ET.SubElement(bindings, f"{{{ns['ssd']}}}ParameterBinding")
-            values = ET.SubElement(binding, f"{{{ns['ssd']}}}ParameterValues")
-            parameter_set = ET.SubElement(values, f"{{{ns['ssv']}}}ParameterSet",
-                                          {"version": "1.0", "name": SSP_PARAMETER_SET})
-            parameters = ET.SubElement(parameter_set, f"{{{ns['ssv']}}}Parameters")
-            for key, value in bound[component.name].items():
-                if key not in variables:
-                    raise InputError(f"components.{component.name}.start", key, "a variable of the FMU")
-                parameter = ET.SubElement(parameters, f"{{{ns['ssv']}}}Parameter", {"name": key})
-                kind = variables[key].type
-                if kind in ("Real", "Float64"):
-                    number = quantity(value, variables[key].unit, f"components.{component.name}.start.{key}")
-                    ET.SubElement(parameter, f"{{{ns['ssv']}}}Real", {"value": repr(float(number))})
-                elif kind == "Boolean":
-                    ET.SubElement(parameter, f"{{{ns['ssv']}}}Boolean", {"value": str(bool(value)).lower()})
-                else:
-                    ET.SubElement(parameter, f"{{{ns['ssv']}}}Integer", {"value": str(int(value))})
-    connections = ET.SubElement(system, f"{{{ns['ssd']}}}Connections")
-    for link in scenario.connections:
-        start_unit, _, start_var = link.source.partition(".")
-        end_unit, _, end_var = link.target.partition(".")
-        if start_unit in constants:
-            continue
-        connection = ET.SubElement(connections, f"{{{ns['ssd']}}}Connection", {
-            "startElement": start_unit, "startConnector": start_var,
-            "endElement": end_unit, "endConnector": end_var})
-        scale, offset = _link_conversion(descriptions, link)
-        if (scale, offset) != (1.0, 0.0):
-            ET.SubElement(connection, f"{{{ns['ssc']}}}LinearTransformation",
-                          {"factor": repr(scale), "offset": repr(offset)})
-    master = scenario.master
-    ET.SubElement(root, f"{{{ns['ssd']}}}DefaultExperiment",
-                  {"startTime": repr(master["start_time"]), "stopTime": repr(master["stop_time"])})
-    out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    with zipfile.ZipFile(out_path, "w", zipfile.ZIP_DEFLATED) as archive:
-        archive.writestr("SystemStructure.ssd", ET.tostring(root, encoding="unicode", xml_declaration=True))
-        for component in scenario.components:
-            archive.write(fmu_paths[component.name], f"resources/{component.name}.fmu")
-    return out_path
-
-
-def _link_conversion(descriptions, link):
-    def unit(end):
-        name, _, variable = end.partition(".")
-        md = descriptions[name]
-        for v in md.modelVariables:
-            if v.name == variable:
-                return v.unit, md.unitDefinitions
-        raise InputError("connection", end, "a variable of the FMU")
-
-    if not link.check_units:
-        return 1.0, 0.0
-    (a, da), (b, db) = unit(link.source), unit(link.target)
-    return conversion(a, b, da, db)

@@ -1,0 +1,136 @@
+"""The [blocks.*] tables of a scenario as co-simulation blocks: sources (constant, step,
+ramp, table, CSV playback), controllers (PID, per-PAM pressure PIDs, the pressure loops and
+the tip cascade designed on the scenario's own plant, state feedback) and sums."""
+
+import numpy as np
+
+from ..cosim.blocks import Constant, FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
+from ..errors import InputError, require_integer
+from ..units import P_ATM, quantity
+from .plant import scenario_plant
+from .spec import BlockSpec, Scenario, block_value
+
+
+def pressure_pid_block(name: str, options: dict, step: float):
+    """Per-PAM pressure PIDs (pamarm.controllers.PressurePid) as one block sampled at the master
+    step: inputs p[1..n] (measured) and p_set[1..n] (set points, same gauge/absolute basis,
+    Pa), outputs u[1..n] (valve commands)."""
+    from ..controllers import ControllerBlock, PressurePid
+
+    n = require_integer(f"blocks.{name}.n", options["n"], 1, expected="the number of PAMs (an integer >= 1)")
+    gains = {k: options[k] for k in ("kp", "ki", "kd", "filter_time", "tracking_time") if k in options}
+    gains.setdefault("ki", 0.0)
+    gains.setdefault("kd", 0.0)
+    controller = PressurePid(dt=step, n=n, **gains)
+    index = range(1, n + 1)
+    return ControllerBlock(name, controller, [f"p[{k}]" for k in index], [f"p_set[{k}]" for k in index],
+                           [f"u[{k}]" for k in index], ["Pa"] * n, ["Pa"] * n, ["1"] * n)
+
+
+def _plant(scenario: Scenario, name: str, options: dict):
+    """The CasADi plant a model-based block is designed on: the scenario's arm component
+    (`arm`, default its only one) fed by its regulated supply (`supply`)."""
+    return scenario_plant(scenario, options.get("arm"), options.get("supply"), f"blocks.{name}")
+
+
+def _state_measurements(n: int):
+    """Input names and units of a block that measures the whole plant state [q; qd; p; s]."""
+    index = range(1, n + 1)
+    names = ([f"q[{k}]" for k in index] + [f"qd[{k}]" for k in index]
+             + [f"p[{k}]" for k in index] + [f"s[{k}]" for k in index])
+    return names, ["m"] * n + ["m/s"] * n + ["Pa"] * n + ["1"] * n
+
+
+def tip_cascade_block(scenario: Scenario, name: str, options: dict, step: float):
+    """The optimized plan as feedforward plus the tip feedback (pamarm.controllers
+    TrackingCascade: flow-inversion pressure loops inside, LQR with tip integral outside),
+    designed at the plan's final equilibrium. Inputs q[k], qd[k], p[k] (absolute Pa), s[k];
+    outputs u[k] (valve commands)."""
+    import pandas as pd
+
+    from ..controllers import (ControllerBlock, Feedforward, TrackingCascade, design_cascade,
+                               equilibrium, linearize)
+
+    plant = _plant(scenario, name, options)
+    plan = pd.read_csv(options["plan"], comment="#")
+    feedforward = Feedforward.from_frame(plan, plant.n)
+    final = feedforward.pressures[-1] - P_ATM
+    point = equilibrium(plant, pressures=np.clip(final, 0.0, None))
+    design = design_cascade(linearize(plant, point), point, step)
+    controller = TrackingCascade(design.controller(plant), feedforward)
+    measurements, units = _state_measurements(plant.n)
+    return ControllerBlock(name, controller, measurements, [],
+                           [f"u[{k}]" for k in range(1, plant.n + 1)], units, [], ["1"] * plant.n)
+
+
+def pressure_loop_block(scenario: Scenario, name: str, options: dict, step: float):
+    """Per-PAM first-order pressure loops by valve-flow inversion
+    (pamarm.controllers.PressureInversion): the chamber pressures follow the set points with
+    the time constant of the optimizer's set-point model. Inputs q[k], qd[k] (arm), p[k]
+    (chamber, absolute Pa), s[k] (valve spool), p_set[k] (gauge Pa); outputs u[k]. Stateless:
+    a FunctionBlock, evaluated in C by the compiled loop."""
+    from ..controllers import PressureInversion
+
+    plant = _plant(scenario, name, options)
+    tau = quantity(options.get("time_constant", plant.pressure_time_constant), "s",
+                   f"blocks.{name}.time_constant")
+    controller = PressureInversion(plant, step, time_constant=tau, gauge=True)
+    index = range(1, plant.n + 1)
+    measurements, units = _state_measurements(plant.n)
+    return FunctionBlock(name, controller.command_function, measurements + [f"p_set[{k}]" for k in index],
+                         [f"u[{k}]" for k in index], units + ["Pa"] * plant.n, ["1"] * plant.n)
+
+
+def make_block(scenario: Scenario, spec: BlockSpec):
+    """The co-simulation block (pamarm.cosim.blocks, pamarm.controllers) of a [blocks.*]
+    table, sampled at the scenario's master step."""
+    o, name, kind = spec.options, spec.name, spec.type
+    master_step = scenario.master["step"]
+
+    def value(key, default=None):
+        return block_value(spec, key, default)
+
+    def seconds(key, default=0.0):
+        return quantity(o.get(key, default), "s", f"blocks.{name}.{key}")
+
+    if kind == "constant":
+        if "values" in o:
+            values = {k: block_value(BlockSpec(name, kind, {**o, "v": v}), "v") for k, v in o["values"].items()}
+            return Constant(name, values, units={k: o.get("unit") for k in values})
+        return Constant(name, {"value": value("value")}, units={"value": o.get("unit")})
+    if kind == "step":
+        return Step(name, seconds("time"), value("initial", 0.0), value("final"), o.get("unit"), o.get("output", "y"))
+    if kind == "ramp":
+        return Ramp(name, seconds("start_time"), seconds("duration"), value("initial", 0.0), value("final"),
+                    o.get("unit"), o.get("output", "y"))
+    if kind == "table":
+        times = [quantity(t, "s", f"blocks.{name}.times") for t in o["times"]]
+        values = [value_row if isinstance(value_row, list) else [value_row] for value_row in value("values")]
+        outputs = o.get("outputs", ["y"] if values and len(values[0]) == 1 else
+                        [f"y{i + 1}" for i in range(len(values[0]) if values else 0)])
+        return Table(name, times, values, outputs, o.get("unit"), o.get("interpolation", "linear"))
+    if kind in ("csv", "playback"):
+        return Table.from_csv(name, o["file"], o.get("columns"), o.get("time_column", "time"), o.get("units"),
+                              o.get("interpolation", "linear" if kind == "csv" else "hold"))
+    if kind == "pid":
+        numbers = {k: float(o[k]) for k in ("kp", "ki", "kd", "filter_time", "output_min", "output_max", "bias") if k in o}
+        return Pid(name, unit_in=o.get("unit_in"), unit_out=o.get("unit_out"), **numbers)
+    if kind == "pressure_pid":
+        return pressure_pid_block(name, o, master_step)
+    if kind == "pressure_loop":
+        return pressure_loop_block(scenario, name, o, master_step)
+    if kind == "tip_cascade":
+        return tip_cascade_block(scenario, name, o, master_step)
+    if kind == "state_feedback":
+        extra = {k: o[k] for k in ("x_ref", "u_ref", "state_units", "command_units") if k in o}
+        if "lqr" in o:
+            design = o["lqr"]
+            missing = [k for k in ("A", "B", "Q", "R") if k not in design]
+            if missing:
+                raise InputError(f"blocks.{name}.lqr", sorted(design), "matrices A, B, Q and R")
+            return StateFeedback.lqr(name, design["A"], design["B"], design["Q"], design["R"],
+                                     o["states"], o["commands"], **extra)
+        return StateFeedback(name, o["gain"], o["states"], o["commands"], **extra)
+    inputs = o["inputs"]
+    names = [f"in{i + 1}" for i in range(inputs)] if isinstance(inputs, int) else list(inputs)
+    return Sum(name, names, o.get("weights"), o.get("unit"), o.get("output", "y"))

@@ -1,0 +1,90 @@
+"""`pamarm run SCENARIO` (co-simulate), `pamarm ssp SCENARIO` (export as SSP) and
+`pamarm optimize SCENARIO` (optimal reaches to its [optimization] targets).
+
+The heavy parts (CasADi, fmpy, the optimizer) are imported when a command runs, not when
+the parser is built, so that `pamarm --help` answers at once.
+"""
+
+from pathlib import Path
+
+from ..errors import InputError, PamarmError
+
+
+def _index(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise InputError("--variants", text, "comma-separated variant indices (0, 1, ...)") from None
+
+
+def _run(args) -> int:
+    from ..cosim.failures import CosimError
+    from ..units import quantity
+    from .runner import describe_failure, run_scenario
+    from .spec import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    try:
+        stop = None if args.stop_time is None else quantity(args.stop_time, "s", "--stop-time")
+        variants = None if args.variants is None else [_index(v) for v in args.variants.split(",")]
+        run_scenario(scenario, args.out, plots=not args.no_plots, progress=args.progress,
+                     variants=variants, stop_time=stop)
+    except CosimError as error:
+        raise PamarmError(describe_failure(error)) from None
+    return 0
+
+
+def _ssp(args) -> int:
+    from .runner import fmu_paths
+    from .spec import load_scenario
+    from .ssp import export_ssp
+
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out or Path(scenario.outputs["directory"]) / f"{scenario.name}.ssp")
+    print(export_ssp(scenario, fmu_paths(scenario), out))
+    return 0
+
+
+def _optimize(args) -> int:
+    import numpy as np
+
+    from ..cli import emit
+    from .optimal import optimize_scenario
+    from .spec import load_scenario
+
+    if args.intervals is not None and args.intervals < 2:
+        raise InputError("--intervals", args.intervals, "an integer >= 2")
+    plan = optimize_scenario(load_scenario(args.scenario), args.out, args.intervals)
+    result = {"csv": str(plan.csv), "png": str(plan.png),
+              "targets": [{"tip": list(t.target.tip), "tip_error_m": t.tip_error,
+                           "iterations": t.iterations, "solve_seconds": t.solve_seconds,
+                           "air_mass_kg": t.air_mass} for t in plan.trajectories]}
+    lines = [f"{k + 1}: tip {np.round(np.array(t.target.tip) * 1e3, 2).tolist()} mm reached to "
+             f"{t.tip_error * 1e3:.2e} mm in {t.iterations} iterations, {t.solve_seconds:.2f} s"
+             for k, t in enumerate(plan.trajectories)]
+    emit(result, args.json, "\n".join(lines + [f"wrote {plan.csv}", f"wrote {plan.png}"]))
+    return 0
+
+
+def register(subparsers) -> None:
+    run = subparsers.add_parser("run", help="co-simulate a scenario file: results, plots, summary")
+    run.add_argument("scenario", help="scenario TOML file (see scenarios/README.md)")
+    run.add_argument("--out", help="result directory (default: [outputs] directory of the scenario)")
+    run.add_argument("--no-plots", action="store_true", help="write results and summary only")
+    run.add_argument("--progress", action="store_true", default=None, help="always show a progress bar")
+    run.add_argument("--variants", help="run only these variant indices, e.g. 0,3 (default: all)")
+    run.add_argument("--stop-time", help="override the scenario's stop time, e.g. 0.5s")
+    run.set_defaults(run=_run)
+    ssp = subparsers.add_parser("ssp", help="export a scenario as an SSP archive (.ssp)")
+    ssp.add_argument("scenario", help="scenario TOML file")
+    ssp.add_argument("--out", help="the .ssp file to write")
+    ssp.set_defaults(run=_ssp)
+    optimize = subparsers.add_parser("optimize", help="optimal pressure trajectories to targets",
+                                     description="Optimal set-point trajectories to the scenario's "
+                                     "[optimization] targets, on the scenario's own arm.")
+    optimize.add_argument("scenario", help="scenario TOML with an [optimization] table")
+    optimize.add_argument("--out", default="results", help="output folder (default results/)")
+    optimize.add_argument("--intervals", type=int, default=None,
+                          help="collocation intervals (default: the scenario's, else 50)")
+    optimize.add_argument("--json", action="store_true", help="print the result as JSON")
+    optimize.set_defaults(run=_optimize)

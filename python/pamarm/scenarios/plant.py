@@ -1,0 +1,63 @@
+"""The CasADi plant of a scenario: the actuated arm built from the scenario's own arm
+component and supply, so that the optimizer, the model-based blocks and the FMUs of one
+scenario (with its variants and overrides) are the same plant."""
+
+from ..arm.build import ArmBuild
+from ..components.pneumatics import DEFAULT_SUPPLY_PRESSURE
+from ..plant import ActuatedArm
+from ..units import to_si
+from .spec import Scenario, ScenarioError
+
+ARM_COMPONENTS = ("arm", "arm_section")
+SUPPLY_COMPONENT = "regulated_supply"
+
+
+def _registry_units(scenario: Scenario, kinds) -> list:
+    return [c for c in scenario.components if c.component in kinds]
+
+
+def _build_keywords(scenario: Scenario, component) -> dict:
+    """The component's build table in SI (units such as '701.325kPa' converted)."""
+    return {key: to_si(value, f"{scenario.path}: components.{component.name}.build.{key}")
+            for key, value in component.build.items()}
+
+
+def arm_build(scenario: Scenario, unit: str | None = None, field: str = "arm") -> ArmBuild:
+    """The ArmBuild of the scenario's arm component `unit` (default: its only arm
+    component); `field` is the key named when there is none or the choice is ambiguous."""
+    arms = _registry_units(scenario, ARM_COMPONENTS)
+    chosen = [c for c in arms if unit is None or c.name == unit]
+    if len(chosen) != 1:
+        names = [c.name for c in arms]
+        raise ScenarioError(scenario.path, field, unit,
+                            f"the name of one arm component of the scenario ({names or 'none'})")
+    component = chosen[0]
+    keywords = _build_keywords(scenario, component)
+    if component.component == "arm_section":
+        keywords["n_sections"] = 1
+    return ArmBuild.from_keywords(keywords, f"{scenario.path}: components.{component.name}.build")
+
+
+def supply_pressure(scenario: Scenario, unit: str | None = None, field: str = "supply") -> float | None:
+    """Absolute pressure (Pa) of the scenario's regulated supply `unit` (default: its only
+    one); None when the scenario has no regulated supply and none is asked for."""
+    supplies = _registry_units(scenario, (SUPPLY_COMPONENT,))
+    chosen = [c for c in supplies if unit is None or c.name == unit]
+    if unit is None and not supplies:
+        return None
+    if len(chosen) != 1:
+        raise ScenarioError(scenario.path, field, unit,
+                            f"the name of one regulated supply of the scenario "
+                            f"({[c.name for c in supplies] or 'none'})")
+    keywords = _build_keywords(scenario, chosen[0])
+    return float(keywords.get("pressure", DEFAULT_SUPPLY_PRESSURE))
+
+
+def scenario_plant(scenario: Scenario, arm: str | None = None, supply: str | None = None,
+                   field: str = "plant") -> ActuatedArm:
+    """ActuatedArm.from_build of the scenario's arm component, fed at its regulated supply's
+    pressure (the plant's default supply when the scenario has none)."""
+    build = arm_build(scenario, arm, f"{field}.arm")
+    pressure = supply_pressure(scenario, supply, f"{field}.supply")
+    options = {} if pressure is None else {"supply_pressure": pressure}
+    return ActuatedArm.from_build(build, **options)

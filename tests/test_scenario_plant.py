@@ -1,0 +1,61 @@
+"""A scenario's variants and overrides reach every part: the optimizer solves on the
+variant's arm with the variant's intervals, and the FMU it is played on is that arm."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from pamarm.errors import InputError
+from pamarm.scenarios.optimal import optimize_scenario, reach_problem
+from pamarm.scenarios.plant import arm_build, scenario_plant, supply_pressure
+from pamarm.scenarios.runner import fmu_paths
+from pamarm.scenarios.spec import load_scenario
+from pamarm.units import P_ATM
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+OVERRIDES = {"components.arm.build.damping": 300.0, "optimization.intervals": 20}
+"""A damping far from the scenario's 50 N s/m, so that a plan on the wrong arm shows."""
+
+
+@pytest.fixture(scope="module")
+def variant():
+    return load_scenario(SCENARIOS / "reach_target.toml").override(OVERRIDES)
+
+
+def test_the_scenario_plant_is_the_scenarios_arm_and_supply(variant):
+    plant = scenario_plant(variant)
+    assert np.all(plant.model.damping == 300.0)
+    assert plant.n == 9
+    assert supply_pressure(variant) == pytest.approx(P_ATM + 600e3)
+    assert arm_build(variant).damping == 300.0
+    assert arm_build(load_scenario(SCENARIOS / "reach_target.toml")).damping == 50.0
+
+
+def test_a_block_naming_a_missing_arm_is_refused(variant):
+    with pytest.raises(InputError, match=r"blocks\.loop\.arm='nosuch': expected the name of one arm component"):
+        scenario_plant(variant, "nosuch", field="blocks.loop")
+
+
+def test_the_override_reaches_the_optimizer_and_the_fmu(variant, tmp_path):
+    problem = reach_problem(variant)
+    assert problem.intervals == 20
+    assert np.all(problem.plant.model.damping == 300.0)
+    plan = optimize_scenario(variant, tmp_path)
+    trajectory = plan.trajectories[0]
+    assert trajectory.commands.shape == (20, 9)
+    assert trajectory.tip_error < 1e-6
+    # the plan's motion is the variant's arm: its set points replayed on the variant's plant
+    # follow the planned states, on the scenario's original arm (damping 50) they do not as well
+    steps = np.diff(trajectory.time)
+    assert np.allclose(steps, steps[0])
+
+    def replay_error(plant):
+        states = plant.simulate(trajectory.states[0], trajectory.commands, steps[0], controls="setpoint")
+        return np.max(np.abs(states[:, :9] - trajectory.states[:, :9]))
+
+    original = load_scenario(SCENARIOS / "reach_target.toml")
+    assert replay_error(problem.plant) < 0.5 * replay_error(scenario_plant(original))
+    description = read_model_description(str(fmu_paths(variant)["arm"]))
+    assert "damping 300.0 N s/m" in description.description

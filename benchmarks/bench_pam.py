@@ -6,7 +6,7 @@ Force evaluations per second are in bench_pam_models.py.
 
 import time
 
-from pamarm.pam.bench_data import festo_force_map_path, read_force_map
+from pamarm.pam.force_map import festo_force_map_path, read_force_map
 from pamarm.pam.identification import identify
 from pamarm.pam.structure_search import search_structures
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from pamarm.cli import main
-from pamarm.pam.bench_data import festo_force_map_path
+from pamarm.pam.force_map import festo_force_map_path
 from pamarm.pam.metrics import blocked_force
 from pamarm.pam.presets import load_preset
 

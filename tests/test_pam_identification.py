@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pamarm.errors import InputError
-from pamarm.pam.bench_data import festo_force_map_path, read_force_map
+from pamarm.pam.force_map import festo_force_map_path, read_force_map
 from pamarm.pam.identification import all_structures, fit_errors, identify, parse_powers
 from pamarm.pam.models import force
 from pamarm.pam.presets import load_preset

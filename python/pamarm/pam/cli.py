@@ -33,7 +33,7 @@ def _pressures(text, field="--pressure"):
 
 def _read_data(args):
     """The force map named on the command line, with --rest-length/--*-diameter overrides."""
-    from .bench_data import read_force_map
+    from .force_map import read_force_map
 
     overrides = {}
     for option, key in (("rest_length", "rest_length"), ("inner_diameter", "inner_diameter"),

@@ -26,7 +26,7 @@ import numpy as np
 from scipy.optimize import nnls
 
 from ..errors import InputError, PamarmError
-from .bench_data import ForceMap
+from .force_map import ForceMap
 from .metrics import deadband_pressure, free_stroke
 from .models import check_model, force
 from .parameters import N_POWERS, NEUTRAL_BRAID_ANGLE, PamParameters

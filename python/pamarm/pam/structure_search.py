@@ -11,7 +11,7 @@ import time
 import pandas as pd
 
 from ..errors import PamarmError
-from .bench_data import ForceMap
+from .force_map import ForceMap
 from .identification import (Identification, _grid_stage, _polish, _problem, _result,
                              all_structures, structure_name)
 from .parameters import PamParameters

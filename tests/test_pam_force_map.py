@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pamarm.errors import InputError, PamarmError
-from pamarm.pam.bench_data import festo_force_map_path, read_force_map
+from pamarm.pam.force_map import festo_force_map_path, read_force_map
 
 FESTO = festo_force_map_path()
 

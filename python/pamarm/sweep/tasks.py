@@ -1,7 +1,8 @@
-"""What a sweep point can run: named tasks with typed inputs and dictionary outputs.
+"""What a sweep point can run: the registry of named tasks with typed inputs and dictionary outputs.
 
-Each task is a plain function of SI keyword inputs returning a flat dict of numbers;
-it must be deterministic so that a distributed sweep equals the serial one point by point.
+Each task names a plain function of SI keyword inputs returning a flat dict of numbers (the
+functions live in pamarm.sweep.computations); it must be deterministic so that a distributed
+sweep equals the serial one point by point.
 """
 
 import importlib
@@ -92,7 +93,7 @@ PAM_OVERRIDES = {"rest_length": "length", "outer_radius": "length",
 
 register(Task(
     name="pam_metrics",
-    function="pamarm.sweep.points:pam_metrics",
+    function="pamarm.sweep.computations:pam_metrics",
     inputs={"preset": "text", "model": "text", "pressure": "pressure", **PAM_OVERRIDES},
     required=("preset", "pressure"),
     description="isobaric PAM metrics (seed Sec. 3.4) of a preset with geometry overrides",
@@ -100,7 +101,7 @@ register(Task(
 
 register(Task(
     name="arm_statics",
-    function="pamarm.sweep.points:arm_statics",
+    function="pamarm.sweep.computations:arm_statics",
     inputs={"pressure": "pressure", "active_pam": "integer", "payload": "mass",
             "n_sections": "integer", "ossicles": "boolean", "buckling": "boolean"},
     required=("pressure",),
@@ -109,7 +110,7 @@ register(Task(
 
 register(Task(
     name="arm_workspace",
-    function="pamarm.sweep.points:arm_workspace",
+    function="pamarm.sweep.computations:arm_workspace",
     inputs={"payload": "mass", "ossicles": "boolean", "n_sections": "integer",
             "n_steps": "integer", "shrink": "dimensionless", "buckling": "boolean"},
     required=(),
@@ -118,17 +119,17 @@ register(Task(
 
 register(Task(
     name="cosim",
-    function="pamarm.sweep.points:cosim_scenario",
+    function="pamarm.sweep.computations:cosim_scenario",
     inputs={"scenario": "text", "stop_time": "time"},
     required=("scenario",),
     description="a co-simulation scenario with set.<key> overrides; final values collected",
-    ships="pamarm.sweep.points:ship_fmus",
+    ships="pamarm.sweep.computations:ship_fmus",
     settings=True,
 ))
 
 register(Task(
     name="reach_optimum",
-    function="pamarm.sweep.points:reach_optimum",
+    function="pamarm.sweep.computations:reach_optimum",
     inputs={"tip_x": "length", "tip_y": "length", "tip_z": "length", "duration": "time",
             "n_sections": "integer", "intervals": "integer", "objective": "text"},
     required=("tip_x", "tip_y", "tip_z"),

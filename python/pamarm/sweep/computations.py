@@ -1,4 +1,7 @@
-"""The computations behind the sweep tasks: plain functions of SI keyword inputs."""
+"""The computations a sweep point runs: plain functions of SI keyword inputs returning flat dicts.
+
+pamarm.sweep.tasks registers each one as a named task with the dimension of every input.
+"""
 
 import hashlib
 import json

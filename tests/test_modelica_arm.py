@@ -1,4 +1,7 @@
-"""The generated Modelica arm equals pamarm.arm.dynamics.ArmModel.ode; files are up to date."""
+"""The generated Modelica arm equals pamarm.arm.dynamics.ArmModel.ode; the committed files
+have the meaning of what the generator writes now, whatever the dependency versions."""
+
+import re
 
 import casadi as ca
 import numpy as np
@@ -48,6 +51,114 @@ def test_generated_arm_equals_casadi_ode(n_sections, model, samples):
 
 def test_generated_files_are_up_to_date():
     assert generate.stale_files() == []
+
+
+def _random_inputs(n_q, samples, seed):
+    """Inputs of a generated dynamics model at random states: name -> samples."""
+    rng = np.random.default_rng(seed)
+    inputs = {f"q{i + 1}": rng.uniform(-0.025, 0.01, samples) for i in range(n_q)}
+    inputs.update({f"qd{i + 1}": rng.uniform(-0.2, 0.2, samples) for i in range(n_q)})
+    inputs["payload"] = rng.uniform(0.0, 0.3, samples)
+    return inputs
+
+
+@pytest.mark.parametrize("n_sections", [1, 3])
+def test_evaluated_dynamics_text_equals_casadi(n_sections):
+    """The evaluator behind same_meaning reads the written equations as CasADi computes them."""
+    arm = ArmModel(default_arm(n_sections))
+    terms = generate.arm_terms(arm)
+    samples = 200
+    inputs = _random_inputs(arm.n_q, samples, seed=5)
+    evaluated = generate.evaluate_dynamics(generate.dynamics_source(n_sections, terms), inputs)
+    q = np.array([inputs[f"q{i + 1}"] for i in range(arm.n_q)])
+    qd = np.array([inputs[f"qd{i + 1}"] for i in range(arm.n_q)])
+    expected = terms.map(samples)(q, qd, inputs["payload"][None, :])
+    for names, values in zip(generate.output_names(arm.n_q), expected):
+        for name, row in zip(names, np.array(values)):
+            np.testing.assert_allclose(evaluated[name], row, rtol=1e-12,
+                                       atol=1e-12 * np.max(np.abs(row)), err_msg=name)
+
+
+def test_dynamics_in_another_operation_order_have_the_same_meaning():
+    written = generate.dynamics_source(3)
+    arm = ArmModel(default_arm(3))
+    reordered = generate.dynamics_source(3, generate.arm_terms(arm, cse=False))
+    assert len(reordered.splitlines()) > 1.5 * len(written.splitlines())
+    assert generate.same_meaning(written, reordered)
+    assert generate.same_meaning(reordered, written)
+
+
+def test_another_lapack_rounding_has_the_same_meaning(monkeypatch):
+    """One bit of inv(shape_matrix), the 1/3 of a section's mean length change, differs
+    between the numpy that wrote the committed files and numpy 2.4.6: the generation then
+    has other constants and another order of operations, and the same meaning."""
+    written = generate.dynamics_source(3)
+    inverse = np.linalg.inv
+
+    def other_rounding(matrix):
+        result = inverse(matrix)
+        result[0, 2] = np.nextafter(result[0, 2], -np.inf)
+        return result
+
+    monkeypatch.setattr(np.linalg, "inv", other_rounding)
+    rounded = generate.dynamics_source(3)
+    assert "(0.3333333333333333)*(q6)" in rounded and "(0.3333333333333333)*(q6)" not in written
+    assert _without_numbers(rounded) != _without_numbers(written)
+    assert generate.same_meaning(written, rounded)
+
+
+def _without_numbers(text):
+    """The text with every number literal replaced by one letter: its operations only."""
+    return re.sub(r"(?<![\w.])\d[\w.+-]*", "c", text)
+
+
+def test_regeneration_writes_only_files_of_another_meaning(tmp_path, monkeypatch, capsys):
+    text = generate.arm_source(1)
+    same, stale = tmp_path / "Same.mo", tmp_path / "Stale.mo"
+    missing = tmp_path / "new" / "Missing.mo"
+    same.write_text(text.replace(" = 0.27 ", f" = {float(np.nextafter(0.27, 1.0))!r} ", 1))
+    stale.write_text(text.replace("ForceBalancePAM", "GaylordPAM"))
+    kept = same.read_text()
+    monkeypatch.setattr(generate, "generated_files", lambda: {same: text, stale: text,
+                                                              missing: text})
+    assert generate.main([]) == 0
+    assert same.read_text() == kept != text
+    assert stale.read_text() == text and missing.read_text() == text
+    assert capsys.readouterr().out.split() == [str(stale), str(missing)]
+
+
+def _heavier_sections(description):
+    return description.replace(sections=tuple(s.replace(mass=s.mass * (1 + 1e-6))
+                                              for s in description.sections))
+
+
+def _stronger_gravity(description):
+    return description.replace(gravity=tuple(g * (1 + 1e-6) for g in description.gravity))
+
+
+@pytest.mark.parametrize("change", [_heavier_sections, _stronger_gravity])
+def test_dynamics_of_a_changed_arm_differ(change):
+    written = generate.dynamics_source(3)
+    changed = generate.dynamics_source(3, generate.arm_terms(ArmModel(change(default_arm(3)))))
+    assert not generate.same_meaning(written, changed)
+
+
+def test_dynamics_with_other_declarations_differ():
+    written = generate.dynamics_source(1)
+    assert not generate.same_meaning(written, written.replace('unit="m/s"', 'unit="mm/s"'))
+    assert not generate.same_meaning(written.replace("\nprotected\n", "\n"), written)
+
+
+@pytest.mark.parametrize("old, new, same", [
+    ('h0_1(unit="m") = 0.27 ', f'h0_1(unit="m") = {float(np.nextafter(0.27, 1.0))!r} ', True),
+    ('h0_1(unit="m") = 0.27 ', f'h0_1(unit="m") = {0.27 * (1 + 1e-6)!r} ', False),
+    ('D1(unit="N.s/m") = 0.0 ', 'D1(unit="N.s/m") = 50.0 ', False),
+    ("PAMArm.PAM.ForceBalancePAM pam1(", "PAMArm.PAM.GaylordPAM pam1(", False),
+    ("  der(q1) = qd1;\n", "", False)])
+def test_other_generated_files_compare_tokens_and_numbers(old, new, same):
+    written = generate.arm_source(1)
+    assert old in written
+    assert generate.same_meaning(written, written.replace(old, new)) is same
 
 
 def test_generated_files_are_marked():

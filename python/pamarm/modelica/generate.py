@@ -16,14 +16,24 @@ reliably), plus the arm model that couples the generated terms with hand-written
 
 Run `python -m pamarm.modelica.generate` after changing the arm model; the tests check
 that the files are up to date.
+
+Up to date means the same meaning, not the same bytes (same_meaning): the constants of the
+arm come out of numpy/LAPACK (np.linalg.inv in pamarm.arm.kinematics.bending_vector), whose
+last bit depends on the numpy (OpenBLAS) version, and one changed bit moves CasADi's order
+of operations too. A generated dynamics model is therefore compared by evaluating both
+versions' equations at random states, every other file by its tokens, the numbers to 1e-12
+relative in both. The command writes only the files whose meaning changed, so that a
+regeneration under other dependency versions leaves the repository as it is.
 """
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from ..arm.description import default_arm
 from ..arm.dynamics import ArmModel
@@ -71,15 +81,43 @@ PAM_PARAMETERS = {
     "MooneyRivlinPAM": _GEOMETRY + ("c10", "c01")}
 """Modelica parameters of each PAM class set from the arm's PAM preset."""
 
-_BINARY = {ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - ({1})", ca.OP_MUL: "({0})*({1})",
-           ca.OP_DIV: "({0})/({1})", ca.OP_FMAX: "max({0}, {1})", ca.OP_FMIN: "min({0}, {1})",
-           ca.OP_POW: "({0})^({1})", ca.OP_ATAN2: "atan2({0}, {1})"}
-_UNARY = {ca.OP_NEG: "-({0})", ca.OP_SQRT: "sqrt({0})", ca.OP_SQ: "({0})*({0})",
-          ca.OP_TWICE: "2*({0})", ca.OP_SIN: "sin({0})", ca.OP_COS: "cos({0})",
-          ca.OP_TAN: "tan({0})", ca.OP_EXP: "exp({0})", ca.OP_LOG: "log({0})",
-          ca.OP_FABS: "abs({0})", ca.OP_ASIN: "asin({0})", ca.OP_ACOS: "acos({0})",
-          ca.OP_ATAN: "atan({0})", ca.OP_TANH: "tanh({0})", ca.OP_INV: "1/({0})"}
-_COMPARE = {ca.OP_LT: "<", ca.OP_LE: "<="}
+_OPERATIONS = {
+    ca.OP_ADD: ("{0} + {1}", np.add),
+    ca.OP_SUB: ("{0} - ({1})", np.subtract),
+    ca.OP_MUL: ("({0})*({1})", np.multiply),
+    ca.OP_DIV: ("({0})/({1})", np.divide),
+    ca.OP_FMAX: ("max({0}, {1})", np.fmax),
+    ca.OP_FMIN: ("min({0}, {1})", np.fmin),
+    ca.OP_POW: ("({0})^({1})", np.power),
+    ca.OP_ATAN2: ("atan2({0}, {1})", np.arctan2),
+    ca.OP_NEG: ("-({0})", np.negative),
+    ca.OP_SQRT: ("sqrt({0})", np.sqrt),
+    ca.OP_SQ: ("({0})*({0})", np.square),
+    ca.OP_TWICE: ("2*({0})", lambda x: 2.0 * x),
+    ca.OP_SIN: ("sin({0})", np.sin),
+    ca.OP_COS: ("cos({0})", np.cos),
+    ca.OP_TAN: ("tan({0})", np.tan),
+    ca.OP_EXP: ("exp({0})", np.exp),
+    ca.OP_LOG: ("log({0})", np.log),
+    ca.OP_FABS: ("abs({0})", np.abs),
+    ca.OP_ASIN: ("asin({0})", np.arcsin),
+    ca.OP_ACOS: ("acos({0})", np.arccos),
+    ca.OP_ATAN: ("atan({0})", np.arctan),
+    ca.OP_TANH: ("tanh({0})", np.tanh),
+    ca.OP_INV: ("1/({0})", lambda x: 1.0 / x),
+    ca.OP_LT: ("if noEvent({0} < {1}) then 1 else 0", lambda a, b: np.where(a < b, 1.0, 0.0)),
+    ca.OP_LE: ("if noEvent({0} <= {1}) then 1 else 0", lambda a, b: np.where(a <= b, 1.0, 0.0)),
+    ca.OP_NOT: ("1 - ({0})", lambda a: 1.0 - a),
+    ca.OP_IF_ELSE_ZERO: ("if noEvent({0} > 0.5) then {1} else 0",
+                         lambda c, x: np.where(c > 0.5, x, 0.0)),
+}
+"""CasADi operation -> (Modelica form of its one generated equation, the same operation in
+numpy). The generator writes the forms; same_meaning reads them back and evaluates them.
+Where one text fits two forms (x*x is both OP_MUL and OP_SQ, 1 - (x) both OP_SUB and
+OP_NOT) both forms compute the same value."""
+
+_BOOLEAN_RESULTS = (ca.OP_LT, ca.OP_LE, ca.OP_NOT)
+"""Operations whose result is 0 or 1, the only valid conditions of OP_NOT, OP_IF_ELSE_ZERO."""
 
 
 def _literal(value: float) -> str:
@@ -93,16 +131,20 @@ def _modifier(key: str, value: float) -> str:
     return f"{key}={_literal(value)}"
 
 
-def arm_terms(arm: ArmModel) -> ca.Function:
+def arm_terms(arm: ArmModel, *, cse: bool = True) -> ca.Function:
     """SX Function (q, qd, payload) -> (upper triangle of M, C qd, G) of the arm, from
-    ArmModel.mass_matrix_payload, bias and gravity (Seed Eqs. 6.25-6.31)."""
+    ArmModel.mass_matrix_payload, bias and gravity (Seed Eqs. 6.25-6.31).
+
+    cse: merge equal subexpressions (what the files hold); without, the same values come
+    from about twice the operations in another order (the tests compare the two).
+    """
     q, qd = ca.SX.sym("q", arm.n_q), ca.SX.sym("qd", arm.n_q)
     payload = ca.SX.sym("payload_mass")
     mass = arm.mass_matrix_payload(q, payload)
     upper = [mass[i, j] for i in range(arm.n_q) for j in range(i, arm.n_q)]
     return ca.Function("arm_terms", [q, qd, payload],
                        [ca.vertcat(*upper), arm.bias(q, qd, payload), arm.gravity(q, payload)],
-                       {"cse": True})
+                       {"cse": cse})
 
 
 def output_names(n_q: int) -> list:
@@ -126,42 +168,35 @@ def _equations(function: ca.Function, input_names: list, result_names: list):
         if op == ca.OP_CONST:
             register[outputs[0]] = _literal(function.instruction_constant(k))
             continue
-        args = [register[i] for i in inputs]
-        if op in _COMPARE:
-            expression = f"if noEvent({args[0]} {_COMPARE[op]} {args[1]}) then 1 else 0"
-        elif op == ca.OP_NOT:
-            if inputs[0] not in boolean:
-                raise ValueError("generate: 'not' of a non-boolean value")
-            expression = f"1 - ({args[0]})"
-        elif op == ca.OP_IF_ELSE_ZERO:
-            if inputs[0] not in boolean:
-                raise ValueError("generate: if_else_zero on a non-boolean condition")
-            expression = f"if noEvent({args[0]} > 0.5) then {args[1]} else 0"
-        elif op in _BINARY:
-            expression = _BINARY[op].format(*args)
-        elif op in _UNARY:
-            expression = _UNARY[op].format(*args)
-        else:
+        if op in (ca.OP_NOT, ca.OP_IF_ELSE_ZERO) and inputs[0] not in boolean:
+            raise ValueError(f"generate: CasADi operation {op} of a non-boolean value")
+        if op not in _OPERATIONS:
             raise ValueError(f"generate: CasADi operation {op} has no Modelica form here")
+        expression = _OPERATIONS[op][0].format(*[register[i] for i in inputs])
         name = f"w{len(work) + 1}"
         work.append(name)
         equations.append(f"{name} = {expression};")
         register[outputs[0]] = name
         boolean.discard(outputs[0])
-        if op in _COMPARE or op == ca.OP_NOT:
+        if op in _BOOLEAN_RESULTS:
             boolean.add(outputs[0])
     return work, equations
 
 
-def dynamics_source(n_sections: int) -> str:
-    """Modelica source of the generated M, C qd, G model of default_arm(n_sections)."""
-    arm = ArmModel(default_arm(n_sections))
-    n_q = arm.n_q
+def dynamics_source(n_sections: int, terms: ca.Function | None = None) -> str:
+    """Modelica source of the generated M, C qd, G model of default_arm(n_sections).
+
+    terms: the SX Function written, arm_terms(ArmModel(default_arm(n_sections))) unless
+    given (the tests write other operation orders and other arms to check same_meaning).
+    """
+    n_q = 3 * n_sections
+    if terms is None:
+        terms = arm_terms(ArmModel(default_arm(n_sections)))
     name = f"Generated{VARIANTS[n_sections]}Dynamics"
     q = [f"q{i + 1}" for i in range(n_q)]
     qd = [f"qd{i + 1}" for i in range(n_q)]
     outputs = output_names(n_q)
-    work, equations = _equations(arm_terms(arm), [q, qd, ["payload"]], outputs)
+    work, equations = _equations(terms, [q, qd, ["payload"]], outputs)
     lines = ["within PAMArm.Arm;",
              f'model {name} "{HEADER.format(n=n_sections)}"',
              *[f'  input Real {v}(unit="m") "PAM length change {v[1:]}";' for v in q],
@@ -316,18 +351,179 @@ def generated_files() -> dict:
     return files
 
 
+MEANING_TOLERANCE = 1e-12
+"""Relative difference below which two numbers of a generated file are the same."""
+
+SCALE_FLOOR = 1e-3
+"""Fraction of an output's largest magnitude over the samples below which its differences
+count as absolute: where an output passes close to zero it still carries the rounding of
+its larger terms, which is no change of the model."""
+
+MEANING_SAMPLES = 300
+"""Random inputs at which two dynamics models are compared."""
+
+MEANING_SEED = 14
+"""Seed of those inputs: the same samples on every run and machine."""
+
+INPUT_RANGES = {"q": (-0.025, 0.01), "qd": (-0.2, 0.2), "payload": (0.0, 0.3)}
+"""Input name without its index -> range sampled uniformly to compare dynamics models:
+PAM length changes (m), their rates (m/s) and the payload (kg), the arm's working range."""
+
+_DYNAMICS_MODEL = re.compile(r"^model Generated\w*Dynamics\b", re.MULTILINE)
+"""The model line of a generated dynamics model (dynamics_source)."""
+
+_ATOM = r"[A-Za-z_]\w*|\d[\w.+-]*|\(-[\w.+-]+\)"
+"""An operand of a generated equation: a variable name or a literal from _literal."""
+
+
+def _form_pattern(form: str) -> re.Pattern:
+    """Regular expression of one Modelica form of _OPERATIONS: the k-th operand as group
+    k where it first appears, as a back reference where it repeats (({0})*({0}))."""
+    pattern, seen = "", set()
+    for part in re.split(r"(\{\d\})", form):
+        if re.fullmatch(r"\{\d\}", part):
+            group = f"a{part[1]}"
+            pattern += f"(?P={group})" if group in seen else f"(?P<{group}>{_ATOM})"
+            seen.add(group)
+        else:
+            pattern += re.escape(part)
+    return re.compile(pattern)
+
+
+_FORMS = [(_form_pattern(form), function) for form, function in _OPERATIONS.values()]
+"""(regular expression, numpy function) of every form of _OPERATIONS, for evaluate_dynamics."""
+
+_EQUATION = re.compile(r"\s*(\w+) = (.*);")
+"""One generated equation: the variable it defines and its expression."""
+
+
+def _value(atom: str, values: dict):
+    """Value of an operand: a variable computed before, or a literal."""
+    if atom in values:
+        return values[atom]
+    try:
+        return float(atom.strip("()"))
+    except ValueError:
+        raise ValueError(f"generate: {atom!r} is neither computed before nor a number") from None
+
+
+def _dynamics_parts(text: str):
+    """(text without the equations and work variables, equation lines) of a generated
+    dynamics model (dynamics_source), ValueError for any other text."""
+    lines = text.split("\n")
+    try:
+        protected, equation = lines.index("protected"), lines.index("equation")
+    except ValueError:
+        raise ValueError("generate: not a generated dynamics model") from None
+    end = next((k for k in range(equation + 1, len(lines))
+                if not _EQUATION.fullmatch(lines[k])), len(lines))
+    return "\n".join(lines[:protected] + lines[end:]), lines[equation + 1:end]
+
+
+def evaluate_dynamics(text: str, inputs: dict) -> dict:
+    """Outputs of a generated dynamics model (the text dynamics_source writes) at inputs
+    (name -> numpy array of samples): name -> array, its equations evaluated in order.
+
+    Reads exactly the forms of _OPERATIONS, so that the meaning of a committed file can be
+    computed without Modelica; ValueError for an equation of any other form.
+    """
+    _, equations = _dynamics_parts(text)
+    outputs = re.findall(r"^  output Real (\w+)", text, re.MULTILINE)
+    shape = np.broadcast(*inputs.values()).shape
+    values = {name: np.asarray(value, dtype=float) for name, value in inputs.items()}
+    with np.errstate(all="ignore"):  # if-else-zero computes the branch it discards, too
+        for line in equations:
+            name, expression = _EQUATION.fullmatch(line).groups()
+            if re.fullmatch(_ATOM, expression):
+                values[name] = _value(expression, values)
+                continue
+            for pattern, function in _FORMS:
+                match = pattern.fullmatch(expression)
+                if match:
+                    values[name] = function(*[_value(a, values) for a in match.groups()])
+                    break
+            else:
+                raise ValueError(f"generate: {line.strip()!r} is no generated equation")
+    return {name: np.broadcast_to(_value(name, values), shape) for name in outputs}
+
+
+def _agree(old, new) -> bool:
+    """Whether two numbers, or the samples of one output, are equal to MEANING_TOLERANCE
+    relative to the larger of the two, or to SCALE_FLOOR times the largest |new| where
+    both are smaller; NaN agrees with nothing."""
+    old, new = np.asarray(old, dtype=float), np.asarray(new, dtype=float)
+    floor = SCALE_FLOOR * np.max(np.abs(new), initial=0.0)
+    scale = np.maximum(np.maximum(np.abs(old), np.abs(new)), floor)
+    return bool(np.all(np.abs(old - new) <= MEANING_TOLERANCE * scale))
+
+
+def _tokens(text: str) -> list:
+    """Number literals (as floats) and the other words and signs of a text, in order."""
+    tokens = re.findall(r"\d+(?:\.\d*)?(?:[eE][+-]?\d+)?|\w+|\S", text)
+    return [float(t) if t[0].isdigit() else t for t in tokens]
+
+
+def _same_tokens(old_text: str, new_text: str) -> bool:
+    """The same words and signs in the same order, and numbers that _agree."""
+    old, new = _tokens(old_text), _tokens(new_text)
+    return len(old) == len(new) and all(
+        _agree(a, b) if isinstance(a, float) and isinstance(b, float) else a == b
+        for a, b in zip(old, new))
+
+
+def _sample_inputs(text: str) -> dict:
+    """MEANING_SAMPLES random values (seed MEANING_SEED) of every input of a dynamics model
+    in its INPUT_RANGES."""
+    rng = np.random.default_rng(MEANING_SEED)
+    names = re.findall(r"^  input Real (\w+)", text, re.MULTILINE)
+    return {name: rng.uniform(*INPUT_RANGES[name.rstrip("0123456789")], MEANING_SAMPLES)
+            for name in names}
+
+
+def same_meaning(old_text: str, new_text: str) -> bool:
+    """Whether two versions of a generated file describe the same model.
+
+    The generated arm constants differ in their last bit between numpy versions (see the
+    module docstring), so bytes are the wrong test. A dynamics model (Generated*Dynamics,
+    one equation per CasADi operation) has the same meaning when its declarations and
+    documentation have the same tokens and every output agrees at random inputs
+    (_sample_inputs) to MEANING_TOLERANCE, whatever the order of the operations. Any other
+    generated file has the same meaning when its tokens are the same with numbers equal to
+    MEANING_TOLERANCE relative. A text that does not parse has no meaning: False.
+    """
+    if not _DYNAMICS_MODEL.search(new_text):
+        return _same_tokens(old_text, new_text)
+    try:
+        old_interface, _ = _dynamics_parts(old_text)
+        new_interface, _ = _dynamics_parts(new_text)
+        if not _same_tokens(old_interface, new_interface):
+            return False
+        inputs = _sample_inputs(new_text)
+        old, new = evaluate_dynamics(old_text, inputs), evaluate_dynamics(new_text, inputs)
+    except ValueError:
+        return False
+    return all(_agree(old[name], new[name]) for name in new)
+
+
+def _is_fresh(path: Path, text: str) -> bool:
+    """Whether the file at path exists and has the meaning of text (same_meaning)."""
+    return path.exists() and same_meaning(path.read_text(encoding="utf-8"), text)
+
+
 def stale_files() -> list:
-    """Generated files whose content differs from what the generator writes now."""
-    return [path for path, text in generated_files().items()
-            if not path.exists() or path.read_text(encoding="utf-8") != text]
+    """Generated files that are missing or whose meaning differs from what the generator
+    writes now (same_meaning)."""
+    return [path for path, text in generated_files().items() if not _is_fresh(path, text)]
 
 
 def main(argv=None) -> int:
-    """Write the generated files; print the paths written."""
+    """Write the generated files that are stale (stale_files), leaving the files of the
+    same meaning as they are; print the paths written."""
     for path, text in generated_files().items():
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(text, encoding="utf-8")
-        print(path)
+        if not _is_fresh(path, text):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text, encoding="utf-8")
+            print(path)
     return 0
 
 

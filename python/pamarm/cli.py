@@ -3,6 +3,11 @@
 Each group lives beside the code it drives (pamarm/<part>/cli.py) and exposes
 register(subparsers); this module only assembles them and turns PamarmError into a
 one-line message with exit status 2.
+
+Building the parser imports no numpy, pandas, matplotlib, CasADi, SciPy, fmpy or dask, so
+that `pamarm --help` answers at once: the group modules import their machinery inside the
+command handlers, and the packages re-export their API lazily (pamarm.lazy_exports).
+tests/test_cli_front_door.py checks it for every --help.
 """
 
 import argparse
@@ -25,6 +30,7 @@ def emit(result, as_json: bool, text: str | None = None) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The `pamarm` parser with every command group of COMMAND_GROUPS that is installed."""
     parser = argparse.ArgumentParser(prog="pamarm", description=__doc__.splitlines()[0])
     subparsers = parser.add_subparsers(dest="group", required=True)
     for name in COMMAND_GROUPS:

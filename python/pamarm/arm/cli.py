@@ -2,9 +2,9 @@
 
 Quantities may carry units ('27cm', '300kPa', '250g', '30deg'); pressures are gauge.
 Every command prints text, or JSON with --json; bad input exits with status 2.
+numpy and the arm's models are imported by the command that runs, not when the parser is
+built, so that `pamarm --help` answers at once.
 """
-
-import numpy as np
 
 from ..errors import InputError
 from ..units import parse_quantity
@@ -14,6 +14,8 @@ P_UNIT = 1e3
 
 def _quantities(text, dimension, field, count=None):
     """Comma-separated quantities ('1cm,0,-2mm') to SI floats, optionally exactly count of them."""
+    import numpy as np
+
     items = [item for item in str(text).split(",")]
     if count is not None and len(items) != count:
         raise InputError(field, text, f"{count} comma-separated values")
@@ -47,6 +49,8 @@ def _payload(args, description):
 
 def pose_report(description, q) -> dict:
     """Per section h, theta, phi, the end points and the parameters used (r, h0, PAM angles)."""
+    import numpy as np
+
     from .kinematics import chain, section_shape
     q = np.asarray(q, dtype=float)
     sections = []
@@ -97,6 +101,8 @@ def _solution_text(report) -> str:
 
 
 def _run_pose(args):
+    import numpy as np
+
     from ..cli import emit
     from .statics import check_angles, target_q
     description = _description(args)
@@ -127,6 +133,8 @@ def _run_statics(args):
 
 
 def _run_inverse(args):
+    import numpy as np
+
     from ..cli import emit
     from .statics import inverse_statics, single_pam_inverse
     description = _description(args)
@@ -159,6 +167,8 @@ def _run_inverse(args):
 
 
 def _run_workspace(args):
+    import numpy as np
+
     from ..cli import emit
     from .experiments import ossicle_area_ratio
     description = _description(args)
@@ -179,6 +189,8 @@ def _run_workspace(args):
 
 
 def _run_plot(args):
+    import numpy as np
+
     from ..cli import emit
     from . import plots
     from .statics import forward_statics

@@ -1,12 +1,13 @@
-"""`pamarm fmu build [names] --fmi 2|3 --out DIR` and `pamarm fmu check DIR`."""
+"""`pamarm fmu build [names] --fmi 2|3 --out DIR` and `pamarm fmu check DIR`.
+
+The components, the FMU builder and fmpy are imported by the command that runs, not when
+the parser is built, so that `pamarm --help` answers at once.
+"""
 
 from __future__ import annotations
 
 from ..cli import emit
-from ..components.base import component_registry
 from ..errors import InputError
-from .build import build_fmu
-from .check import check_directory
 
 
 def _parse_param(text: str):
@@ -25,6 +26,9 @@ def _parse_param(text: str):
 
 
 def _build(args) -> int:
+    from ..components.base import component_registry
+    from .build import build_fmu
+
     names = args.names or sorted(component_registry())
     params = dict(_parse_param(p) for p in args.param)
     built = {}
@@ -35,6 +39,8 @@ def _build(args) -> int:
 
 
 def _check(args) -> int:
+    from .check import check_directory
+
     report = check_directory(args.directory)
     lines = [f"{name}: {'ok' if not problems else '; '.join(problems)}"
              for name, problems in report.items()]

@@ -2,6 +2,10 @@
 
 Pressures on the command line are gauge (as in the seed); quantities take units
 (552kPa, 80psi, 27cm). Every command has --json for scripts.
+
+The models, the identification and the report (CasADi, numpy, pandas, matplotlib) are
+imported by the command that runs, not when the parser is built, so that `pamarm --help`
+answers at once; the parser's model choices are therefore spelled out here.
 """
 
 import math
@@ -9,10 +13,12 @@ import math
 from ..cli import emit
 from ..errors import InputError
 from ..units import parse_quantity
-from .models import MODELS, check_model, force
-from .presets import load_preset
 
-DEFAULT_PRESSURES = "207kPa,276kPa,345kPa,414kPa,483kPa,552kPa"
+MODELS = ("gaylord", "force_balance", "mooney_rivlin")
+"""Choices of --model: pamarm.pam.models.MODELS (tests/test_cli_front_door.py keeps them equal)."""
+
+FITTABLE_MODELS = ("force_balance", "mooney_rivlin")
+"""Choices of `fit --model`: pamarm.pam.identification.FITTABLE_MODELS (same test)."""
 
 
 def _quantities(text, dimension, field):
@@ -49,6 +55,7 @@ def _read_data(args):
 def _fit_options(args):
     """Keyword arguments of identify()/search_structures() from the fit options."""
     from .identification import GEOMETRY_FIELDS
+    from .presets import load_preset
 
     fitted = None
     if args.fit is not None:
@@ -62,8 +69,10 @@ def _fit_options(args):
 
 def run_force(args) -> int:
     """Force at the given lengths or contractions and pressures."""
+    from .models import force
+    from .presets import load_preset
+
     p = load_preset(args.preset)
-    check_model(args.model)
     pressures = _pressures(args.pressure)
     if args.length is not None:
         lengths = _quantities(args.length, "length", "--length")
@@ -83,10 +92,10 @@ def run_force(args) -> int:
 
 def run_metrics(args) -> int:
     """Seed Sec. 3.4 isobaric metrics at one or more pressures."""
+    from .presets import load_preset
     from .report import metrics_table
 
     p = load_preset(args.preset)
-    check_model(args.model)
     frame = metrics_table(p, _pressures(args.pressure), args.model)
     rows = [{k: (None if isinstance(v, float) and math.isnan(v) else v)
              for k, v in row.items()} for row in frame.to_dict(orient="records")]
@@ -146,9 +155,9 @@ def run_search(args) -> int:
 
 def run_report(args) -> int:
     """Write the characterization report of a preset or of a PAM fitted to a data file."""
+    from .presets import load_preset
     from .report import write_report
 
-    check_model(args.model)
     if args.data is None and args.preset is None:
         raise InputError("--preset", None, "a preset name or a data file to fit")
     pressures = _pressures(args.pressure) if args.pressure else None
@@ -215,7 +224,7 @@ def register(subparsers) -> None:
 
     fit = commands.add_parser("fit", help="identify model parameters from a force-map CSV")
     _add_fit_options(fit)
-    fit.add_argument("--model", default="force_balance", choices=("force_balance", "mooney_rivlin"))
+    fit.add_argument("--model", default="force_balance", choices=FITTABLE_MODELS)
     fit.add_argument("--powers", default="1,3", help="bladder-law powers, with 1 (default 1,3)")
     common(fit, run_fit)
 

@@ -1,6 +1,12 @@
-"""Parameter studies and batches on dask.distributed: sweep files, tasks, runner."""
+"""Parameter studies and batches on dask.distributed: sweep files, tasks, runner.
 
-from .spec import SweepSpec, load_sweep
-from .runner import run_sweep, run_serial
+The API below is imported on first use (pamarm.lazy_exports): importing pamarm.sweep.cli
+to build the `pamarm` parser does not load numpy, pandas, matplotlib or dask.
+"""
 
-__all__ = ["SweepSpec", "load_sweep", "run_sweep", "run_serial"]
+from .. import lazy_exports
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    ".spec": ("SweepSpec", "load_sweep"),
+    ".runner": ("run_sweep", "run_serial"),
+})

@@ -44,16 +44,17 @@ def _state_steps(n):
 def test_equilibrium_is_a_rest_point_with_closed_valves(setup):
     plant, point, _ = setup
     xdot = np.asarray(plant.ode(point.x, point.u)).ravel()
-    n = plant.n
-    assert np.max(np.abs(xdot[:n])) == 0.0                     # qd = 0
-    assert np.max(np.abs(xdot[n:2 * n])) < 1e-6                 # accelerations
-    assert np.max(np.abs(xdot[2 * n:])) == 0.0                  # closed chambers, spool at rest
-    assert np.allclose(point.x[2 * n:3 * n] - P_ATM, [200e3, 100e3, 100e3], rtol=1e-6)
+    layout = plant.layout
+    assert np.max(np.abs(xdot[layout.q])) == 0.0                # qd = 0
+    assert np.max(np.abs(xdot[layout.qd])) < 1e-6               # accelerations
+    assert np.max(np.abs(xdot[layout.p])) == 0.0                # closed chambers
+    assert np.max(np.abs(xdot[layout.s])) == 0.0                # spool at rest
+    assert np.allclose(point.x[layout.p] - P_ATM, [200e3, 100e3, 100e3], rtol=1e-6)
 
 
 def test_linearization_matches_central_differences_of_the_ode(setup):
     plant, point, linear = setup
-    n = plant.n
+    n, layout = plant.n, plant.layout
     ode = PayloadPlant(plant).ode
     f = lambda x, u, m: np.asarray(ode(x, u, m)).ravel()
     A_fd = _central_jacobian(lambda x: f(x, point.u, point.payload), point.x, _state_steps(n))
@@ -64,11 +65,11 @@ def test_linearization_matches_central_differences_of_the_ode(setup):
         scale = np.max(np.abs(numeric), axis=0) + 1e-12
         assert np.max(np.abs(analytic - numeric) / scale) < 1e-5
     tip = lambda q: np.asarray(plant.model.tip_position(q)).ravel()
-    C_fd = _central_jacobian(tip, point.x[:n], np.full(n, 1e-7))
-    assert np.allclose(linear.C[:3, :n], C_fd, atol=1e-7)
+    C_fd = _central_jacobian(tip, point.x[layout.q], np.full(n, 1e-7))
+    assert np.allclose(linear.C[:3, layout.q], C_fd, atol=1e-7)
     assert linear.input_labels[-1] == "payload" and linear.output_labels[:3] == ["tip_x", "tip_y",
                                                                                   "tip_z"]
-    assert linear.state_labels[2 * n] == "p11"
+    assert linear.state_labels[layout.p][0] == "p11"
 
 
 def test_payload_plant_equals_the_plant_at_its_payload_and_adds_weight(setup):
@@ -80,9 +81,12 @@ def test_payload_plant_equals_the_plant_at_its_payload_and_adds_weight(setup):
     assert np.allclose(np.asarray(ode(x, u, plant.payload)), np.asarray(plant.ode(x, u)),
                        rtol=1e-12, atol=1e-9)
     heavy = np.asarray(ode(x, u, 0.05)).ravel()
-    arm = np.asarray(plant.model.ode(x[:6], np.concatenate([x[6:9] - P_ATM, [0.05]]))).ravel()
-    assert np.allclose(heavy[:6], arm, rtol=1e-12, atol=1e-9)
-    assert np.allclose(heavy[6:], np.asarray(plant.ode(x, u)).ravel()[6:])
+    layout = plant.layout
+    arm = np.asarray(plant.model.ode(x[layout.arm], np.concatenate([x[layout.p] - P_ATM, [0.05]]))).ravel()
+    assert np.allclose(heavy[layout.arm], arm, rtol=1e-12, atol=1e-9)
+    light = np.asarray(plant.ode(x, u)).ravel()
+    for air in (layout.p, layout.s):                            # the payload moves no air
+        assert np.allclose(heavy[air], light[air])
 
 
 def test_pressure_loop_is_integrator_behind_spool_with_mean_edge_gain(setup):
@@ -94,13 +98,13 @@ def test_pressure_loop_is_integrator_behind_spool_with_mean_edge_gain(setup):
         assert poles[0] == pytest.approx(-1.0 / valve.time_constant, rel=1e-9)
         assert abs(poles[1]) < 1e-6
         # independent: dp/dt = R T / V * m_dot, mean of filling and venting edge gains
-        p = point.x[2 * n + k]
+        p = point.x[plant.layout.p][k]
         fill, _ = proportional_valve_flows(1.0, plant.supply_pressure, p, valve.exhaust_pressure,
                                            **valve.flow_arguments())
         _, vent = proportional_valve_flows(-1.0, plant.supply_pressure, p, valve.exhaust_pressure,
                                            **valve.flow_arguments())
         chamber = plant.chambers[k]
-        volume = float(chamber.volume(plant.rest_lengths[k] + point.x[k]))
+        volume = float(chamber.volume(plant.rest_lengths[k] + point.x[plant.layout.q][k]))
         expected = 287.05 * chamber.temperature / volume * 0.5 * (float(fill) + float(vent))
         assert G.A[0, 1] * G.B[1, 0] * valve.time_constant == pytest.approx(expected, rel=2e-3)
 
@@ -132,8 +136,8 @@ def test_pressure_pid_holds_set_point_on_nonlinear_plant_and_antiwindup_helps(se
     plant, point, linear = setup
     n = plant.n
     gains = tune_pressure_pid(linear)
-    target = point.x[2 * n:3 * n] + np.array([150e3, -60e3, 30e3])
-    measure = lambda x: x[2 * n:3 * n]
+    target = point.x[plant.layout.p] + np.array([150e3, -60e3, 30e3])
+    measure = lambda x: x[plant.layout.p]
     run = closed_loop(plant, pressure_pid(gains, DT), point.x, np.tile(target, (200, 1)),
                       point.payload, DT, measure=measure)
     error = run[[f"p1{j}" for j in (1, 2, 3)]].to_numpy() - target
@@ -141,7 +145,7 @@ def test_pressure_pid_holds_set_point_on_nonlinear_plant_and_antiwindup_helps(se
     assert np.max(np.abs(error[-50:])) < 5e3
     assert np.max(np.abs(error[-50:])) < 0.1 * np.max(np.abs(error[:50]))
     # a 4 bar step saturates the valve; back-calculation limits the overshoot
-    big = point.x[2 * n:3 * n] + np.array([-150e3, 350e3, 350e3]).clip(-point.statics.pressures)
+    big = point.x[plant.layout.p] + np.array([-150e3, 350e3, 350e3]).clip(-point.statics.pressures)
     overshoot = []
     for tracking in (None, 1e6):
         controller = PressurePid(gains.kp, gains.ki, gains.kd, DT, n, tracking_time=tracking)

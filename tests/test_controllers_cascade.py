@@ -42,25 +42,26 @@ def test_inner_loops_follow_first_order_response_on_both_edges(arm3):
     step[[0, 3, 6]] = 10e3                  # filling edge
     step[[1, 4, 7]] = -10e3                 # venting edge (3-4x less flow at full opening)
     # (steps small enough that neither edge saturates: 10 kPa / T is below both edge rates)
-    reference = point.x[2 * n:3 * n] + step
+    p0 = point.x[plant.layout.p]
+    reference = p0 + step
     run = closed_loop(plant, PressureInversion(plant, DT, T), point.x, np.tile(reference, (60, 1)),
                       point.payload, DT)
     pressures = _pressures(run, n)
     time = run.index.to_numpy()
     # independent: the ideal loop p' = (p_set - p) / T, delayed by the spool lag and half a sample
     delay = plant.valve.time_constant + 0.5 * DT
-    ideal = point.x[2 * n:3 * n] + step * (1.0 - np.exp(-np.clip(time - delay, 0, None) / T))[:, None]
+    ideal = p0 + step * (1.0 - np.exp(-np.clip(time - delay, 0, None) / T))[:, None]
     moved = [0, 3, 6, 1, 4, 7]
     assert np.max(np.abs(pressures[:, moved] - ideal[:, moved])) < 0.15 * 10e3
     assert np.max(np.abs(pressures[-1, moved] - reference[moved])) < 0.01 * 10e3
     # filling and venting responses are mirror images: the edge gains are divided out
-    rise = pressures[:, 0] - point.x[2 * n]
-    fall = point.x[2 * n + 1] - pressures[:, 1]
+    rise = pressures[:, 0] - p0[0]
+    fall = p0[1] - pressures[:, 1]
     assert np.max(np.abs(rise - fall)) < 0.05 * 10e3
 
 
 def test_linear_cascade_is_stable_with_margins(arm3):
-    _, point, linear, design = arm3
+    plant, point, linear, design = arm3
     report = cascade_report(design, payload_mass=0.02)
     assert report["max_pole_radius"] < 1.0
     for margins in (report["valve_margins"], report["setpoint_margins"]):
@@ -70,11 +71,11 @@ def test_linear_cascade_is_stable_with_margins(arm3):
     assert report["payload_final"] < 1e-6 * report["payload_peak"]   # integral action
     # the linear inner law is exact: each closed inner loop passes set points at unit DC gain
     loop = cascade_loop(linear, design.time_constant, DT)
-    n = point.x.size // 4
-    rows = slice(0, 4 * n)
+    layout = plant.layout
+    rows = slice(0, layout.size)                                # without the tip integral
     A, B = loop.A_inner[rows, rows], loop.B_set[rows]
-    dc = np.linalg.solve(np.eye(4 * n) - A, B)[2 * n:3 * n]
-    assert np.allclose(dc, np.eye(n), atol=1e-9)
+    dc = np.linalg.solve(np.eye(layout.size) - A, B)[layout.p]
+    assert np.allclose(dc, np.eye(layout.n), atol=1e-9)
 
 
 def test_cascade_holds_tip_within_2mm_after_payload_step(arm3):

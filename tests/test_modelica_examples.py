@@ -110,18 +110,19 @@ def test_section_arm_through_valves_matches_actuated_arm():
     order = [model.states.index(n) for n in names]
     reference = plant.simulate(model.start[order], np.tile(commands, (steps, 1)), dt,
                                rtol=1e-9, atol=1e-10)
-    n = plant.n
-    for group in (slice(0, n), slice(n, 2 * n), slice(2 * n, 3 * n), slice(3 * n, 4 * n)):
+    n, layout = plant.n, plant.layout
+    for group in layout.parts.values():
         assert _close(traj[:, order][:, group], reference[:, group]) < TRAJECTORY_TOLERANCE
+    pressures, lengths = reference[:, layout.p], reference[:, layout.q]
     # the commanded valve fills its PAM towards the supply, the exhausting one stays vented
-    assert reference[-1, 2 * n] > P_ATM + 0.9 * (generate.EXAMPLE_SUPPLY - P_ATM)
-    assert reference[-1, 2 * n + 2] < P_ATM + 1e4
+    assert pressures[-1, 0] > P_ATM + 0.9 * (generate.EXAMPLE_SUPPLY - P_ATM)
+    assert pressures[-1, 2] < P_ATM + 1e4
     # mass balance of each isothermal chamber: gained mass = p V / (R T) - p0 V0 / (R T)
     pam = plant.model.pams[0]
     for k in range(n):
         gained = traj[:, model.states.index(f"chamber{k + 1}.gained_mass")]
-        volume = internal_volume(pam, pam.rest_length + reference[:, k])
-        held = reference[:, 2 * n + k] * volume / (R_AIR * T_ROOM)
+        volume = internal_volume(pam, pam.rest_length + lengths[:, k])
+        held = pressures[:, k] * volume / (R_AIR * T_ROOM)
         assert np.allclose(gained, held - held[0], rtol=0, atol=1e-6 * np.max(np.abs(held)))
     assert traj[-1, model.states.index("supply.delivered_mass")] > 0
 
@@ -129,7 +130,7 @@ def test_section_arm_through_valves_matches_actuated_arm():
 def test_three_section_arm_through_valves_equals_actuated_arm_ode():
     model = translate("PAMArm.Examples.ThreeSectionArmThroughValves")
     plant, commands, names = _actuated_arm(3)
-    n = plant.n
+    n, layout = plant.n, plant.layout
     order = [model.states.index(n) for n in names]
     rng = np.random.default_rng(5)
     samples = 20
@@ -144,8 +145,8 @@ def test_three_section_arm_through_valves_equals_actuated_arm_ode():
     residual = np.abs(modelica - reference) / (np.abs(reference)
                                                + 1e-12 * np.abs(reference).max(axis=0))
     print("worst relative residual per block (q', q'', p', s'):",
-          [f"{residual[:, k * n:(k + 1) * n].max():.1e}" for k in range(4)])
-    assert residual[:, :n].max() < 1e-12
-    assert residual[:, n:2 * n].max() < 1e-7  # M^-1 amplifies rounding, as for the arm
-    assert residual[:, 2 * n:].max() < 1e-9
+          [f"{residual[:, part].max():.1e}" for part in layout.parts.values()])
+    assert residual[:, layout.q].max() < 1e-12
+    assert residual[:, layout.qd].max() < 1e-7  # M^-1 amplifies rounding, as for the arm
+    assert residual[:, layout.p].max() < 1e-9 and residual[:, layout.s].max() < 1e-9
     assert model.states.index("supply.delivered_mass") >= 0 and len(model.states) == 4 * n + n + 1

@@ -51,7 +51,7 @@ def test_point_jacobian_matches_finite_differences(problem):
     derivatives = problem.derivatives
     rng = np.random.default_rng(4)
     n = problem.n
-    w = np.concatenate([problem.plant.hanging_state()[:3 * n] / problem.scales,
+    w = np.concatenate([problem.plant.hanging_state()[:problem.layout.size] / problem.scales,
                         np.zeros(n)]) + 0.05 * rng.standard_normal(4 * n)
     jac = np.asarray(derivatives.jacobian(w, np.zeros(n)))
     step = 1e-6
@@ -95,16 +95,17 @@ def test_compiled_point_functions_equal_the_virtual_machine(plant, problem):
 def test_coupled_hessian_keeps_the_q_a_and_qd_qd_inertial_blocks(plant, problem):
     """"coupled" = "static" plus exactly the exact Hessian's inertial (a, q) and (qd, qd)
     blocks; the inertial curvature it drops (in q, and across q and qd) is not zero."""
-    n = plant.n
+    n, states = plant.n, problem.layout                # w = [q; qd; p; a]
     rng = np.random.default_rng(6)
-    w = np.concatenate([plant.hanging_state()[:3 * n] / problem.scales, np.zeros(n)]) \
+    w = np.concatenate([plant.hanging_state()[:states.size] / problem.scales, np.zeros(n)]) \
         + 0.3 * rng.standard_normal(4 * n)
     lam = rng.standard_normal(n)
     dense = {mode: np.asarray(ca.densify(ca.triu2symm(point_derivatives(
         plant.model, problem.scales, hessian=mode).hessian(w, lam))))
         for mode in ("exact", "coupled", "static")}
     kept = np.zeros((4 * n, 4 * n), dtype=bool)
-    kept[3 * n:, :n] = kept[:n, 3 * n:] = kept[n:2 * n, n:2 * n] = True
+    a = slice(states.size, None)
+    kept[a, states.q] = kept[states.q, a] = kept[states.qd, states.qd] = True
     inertial = dense["exact"] - dense["static"]
     assert np.allclose(dense["coupled"], dense["static"] + np.where(kept, inertial, 0.0),
                        rtol=1e-10, atol=1e-10)
@@ -115,9 +116,9 @@ def test_coupled_hessian_keeps_the_q_a_and_qd_qd_inertial_blocks(plant, problem)
 def test_reach_hits_the_target_and_ends_at_rest(reach, plant):
     assert reach.success
     assert reach.tip_error < 1e-4
-    n = plant.n
-    assert np.max(np.abs(reach.states[-1, n:2 * n])) < 1e-9
-    gauge = reach.states[:, 2 * n:3 * n] - P_ATM
+    layout = reach.layout
+    assert np.max(np.abs(reach.states[-1, layout.qd])) < 1e-9
+    gauge = reach.states[:, layout.p] - P_ATM
     assert gauge.min() >= -1e-3 and gauge.max() <= 621e3 + 1e-3
     set_points = reach.commands - P_ATM
     assert set_points.min() >= -1e-3 and set_points.max() <= 621e3 + 1e-3
@@ -212,16 +213,17 @@ def test_initial_guess_is_the_quasi_static_reach(problem, plant, hanging_tip):
     from pamarm.optimize.ocp import SCALE_A
     target = ReachTarget(tuple(hanging_tip + [0.03, 0.01, -0.01]), duration=2.0)
     statics = inverse_statics(plant.model, tip=target.tip)
-    x0 = plant.hanging_state()[:3 * plant.n]
+    layout = problem.layout
+    x0 = plant.hanging_state()[:layout.size]
     Z, _, AC, _, _ = problem.initial_guess(x0, statics, target.duration)
     n, h = plant.n, target.duration / problem.intervals
     states = (Z * problem.scales[:, None]).T
     balance = static_balance(plant.model)
-    forces = [np.max(np.abs(balance.evaluate(x[:n], x[2 * n:] - P_ATM, 0.0)[0]))
+    forces = [np.max(np.abs(balance.evaluate(x[layout.q], x[layout.p] - P_ATM, 0.0)[0]))
               for x in states]
-    assert max(forces) < 1e-3 * np.max(np.abs(balance.evaluate(x0[:n], np.full(n, 3e5),
+    assert max(forces) < 1e-3 * np.max(np.abs(balance.evaluate(x0[layout.q], np.full(n, 3e5),
                                                                 0.0)[0]))
-    q, qd = states[:, :n], states[:, n:2 * n]
+    q, qd = states[:, layout.q], states[:, layout.qd]
     assert np.allclose(qd[1:-1], (q[2:] - q[:-2]) / (2 * h), atol=0.02 * np.max(np.abs(qd)))
     assert np.max(np.abs(qd[[0, -1]])) < 1e-12
     assert np.max(np.abs(AC[:, -1])) * SCALE_A < 1e-9

@@ -7,7 +7,7 @@ import pytest
 from pamarm.arm.description import default_arm
 from pamarm.arm.dynamics import ArmModel
 from pamarm.errors import InputError
-from pamarm.plant import ActuatedArm
+from pamarm.plant import ActuatedArm, StateLayout
 from pamarm.units import P_ATM
 
 
@@ -28,17 +28,18 @@ def test_implicit_residual_vanishes_at_the_explicit_accelerations(plant):
         x = random_state(plant, rng)
         u = rng.uniform(-1, 1, plant.n)
         xdot = np.asarray(plant.ode(x, u)).ravel()
-        rates, residual, _ = plant.implicit(x, xdot[plant.n:2 * plant.n], u)
+        accelerations = xdot[plant.layout.qd]
+        rates, residual, _ = plant.implicit(x, accelerations, u)
         assert np.max(np.abs(np.asarray(residual))) < 1e-9
         assert np.allclose(np.asarray(rates).ravel(), xdot, rtol=1e-12, atol=1e-12)
-        perturbed = plant.implicit(x, xdot[plant.n:2 * plant.n] + 1.0, u)[1]
+        perturbed = plant.implicit(x, accelerations + 1.0, u)[1]
         assert np.max(np.abs(np.asarray(perturbed))) > 1e-3
 
 
 def test_hanging_state_is_at_rest_with_closed_valves(plant):
     x0 = plant.hanging_state()
     assert np.max(np.abs(np.asarray(plant.ode(x0, np.zeros(plant.n))))) < 1e-6
-    assert np.allclose(x0[2 * plant.n:3 * plant.n], P_ATM)
+    assert np.allclose(x0[plant.layout.p], P_ATM)
 
 
 def test_open_valve_fills_toward_supply_and_bends_toward_the_pam(plant):
@@ -46,22 +47,38 @@ def test_open_valve_fills_toward_supply_and_bends_toward_the_pam(plant):
     command = np.zeros(plant.n)
     command[0] = 1.0
     states = plant.simulate(x0, [command] * 20, 0.01, rtol=1e-7, atol=1e-9)
-    pressure = states[:, 2 * plant.n]
+    pressures, lengths = states[:, plant.layout.p], states[:, plant.layout.q]
+    pressure = pressures[:, 0]
     assert pressure[5] > P_ATM + 1e5
     assert pressure[-1] == pytest.approx(plant.supply_pressure, rel=2e-2)
-    assert states[-1, 0] < states[-1, 1]          # the pressurized PAM is the shortest
+    assert lengths[-1, 0] < lengths[-1, 1]        # the pressurized PAM is the shortest
     closed = plant.chambers[1]                     # its valve stays shut: p V = const (n = 1)
-    length = plant.rest_lengths[1] + states[:, 1]
-    gas = states[:, 2 * plant.n + 1] * np.array([float(closed.volume(L)) for L in length])
+    length = plant.rest_lengths[1] + lengths[:, 1]
+    gas = pressures[:, 1] * np.array([float(closed.volume(L)) for L in length])
     assert np.allclose(gas, gas[0], rtol=1e-5)
 
 
 def test_setpoint_loop_is_first_order(plant):
-    x = random_state(plant, np.random.default_rng(5))[:3 * plant.n]
+    layout = plant.setpoint_layout
+    x = random_state(plant, np.random.default_rng(5))[:layout.size]
     setpoints = P_ATM + 2e5 * np.ones(plant.n)
     rates = np.asarray(plant.setpoint_implicit(x, np.zeros(plant.n), setpoints)[0]).ravel()
-    expected = (setpoints - x[2 * plant.n:]) / plant.pressure_time_constant
-    assert np.allclose(rates[2 * plant.n:], expected, rtol=1e-12)
+    expected = (setpoints - x[layout.p]) / plant.pressure_time_constant
+    assert np.allclose(rates[layout.p], expected, rtol=1e-12)
+
+
+def test_state_layout_names_the_parts_of_both_plant_states(plant):
+    layout, setpoint = plant.layout, plant.setpoint_layout
+    assert layout == StateLayout(3) and setpoint == StateLayout(3, spool=False)
+    assert (layout.q, layout.qd, layout.p, layout.s) == (slice(0, 3), slice(3, 6), slice(6, 9),
+                                                         slice(9, 12))
+    assert layout.arm == slice(0, 6) and layout.size == plant.ode.size1_in(0) == 12
+    assert setpoint.size == plant.setpoint_ode.size1_in(0) == 9
+    assert list(setpoint.parts) == ["q", "qd", "p"] and not hasattr(setpoint, "s")
+    assert layout.names()[::3] == ["q[1]", "qd[1]", "p[1]", "s[1]"]
+    assert layout.units()[::3] == ["m", "m/s", "Pa", "1"] and setpoint.names() == layout.names()[:9]
+    x0 = plant.hanging_state()
+    assert np.all(x0[layout.qd] == 0.0) and np.all(x0[layout.s] == 0.0)
 
 
 def test_bad_plant_parameters_name_the_field():

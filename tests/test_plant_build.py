@@ -66,7 +66,7 @@ def test_the_arm_fmu_has_the_equations_of_the_optimizers_plant():
             if sample % 2:
                 continue   # the plant's residual holds its description's payload
             x = np.concatenate([q, qd, gauge + P_ATM, np.zeros(n)])
-            residual = np.array(plant.implicit(x, fmu[n:], np.zeros(n))[1]).ravel()
+            residual = np.array(plant.implicit(x, fmu[plant.layout.qd], np.zeros(n))[1]).ravel()
             forces = np.array(plant.model.pam_forces(q, gauge)).ravel()
             assert np.max(np.abs(residual)) < 1e-10 * max(1.0, np.max(np.abs(forces)))
     finally:

@@ -2,9 +2,10 @@
 
 Each PAM k has a chamber (absolute pressure p_k, volume from its braid geometry, Seed
 Eqs. 3.6-3.10) filled and vented by its own 5/3-way proportional valve (spool s_k,
-command u_k) from one regulated supply. States x = [q; qd; p; s] (4 n), inputs u = valve
-commands (n), parameter: payload mass. The arm part follows pamarm.arm.dynamics
-(M q'' + C q' + G = -F(L, p - P_ATM) - D q'), the air part pamarm.pneumatics.
+command u_k) from one regulated supply. States x = [q; qd; p; s] (4 n, parts named by
+StateLayout), inputs u = valve commands (n), parameter: payload mass. The arm part follows
+pamarm.arm.dynamics (M q'' + C q' + G = -F(L, p - P_ATM) - D q'), the air part
+pamarm.pneumatics.
 
 Two forms of the same equations: `ode(x, u, payload)` (explicit, for integration) and
 `implicit(x, a, u, payload)` (the arm's accelerations a as unknowns, M(q) a - rhs = 0, so
@@ -28,6 +29,66 @@ from .units import P_ATM
 
 DEFAULT_SUPPLY_GAUGE = 600.0e3
 """Regulated supply (gauge Pa): just under the seed's 621 kPa test limit."""
+
+STATE_UNITS = {"q": "m", "qd": "m/s", "p": "Pa", "s": "1"}
+"""Unit of each part of the actuated arm's state."""
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    """Where each part of the actuated arm's state vector sits, so that code takes x[layout.p]
+    instead of counting offsets (x[2 * n:3 * n]).
+
+    x = [q; qd; p; s], n entries each (one per PAM): length changes q (m), their rates qd
+    (m/s), absolute chamber pressures p (Pa), valve spools s (1). The set-point variant
+    (spool=False) has no valves: x = [q; qd; p], a prefix of the full state.
+    """
+
+    n: int
+    spool: bool = True
+
+    @property
+    def q(self) -> slice:
+        return slice(0, self.n)
+
+    @property
+    def qd(self) -> slice:
+        return slice(self.n, 2 * self.n)
+
+    @property
+    def p(self) -> slice:
+        return slice(2 * self.n, 3 * self.n)
+
+    @property
+    def s(self) -> slice:
+        """The spools; AttributeError in the set-point layout, which has none."""
+        if not self.spool:
+            raise AttributeError("the set-point state [q; qd; p] has no valve spools")
+        return slice(3 * self.n, 4 * self.n)
+
+    @property
+    def arm(self) -> slice:
+        """[q; qd]: the ArmModel's own state (the arm FMU's continuous states)."""
+        return slice(0, 2 * self.n)
+
+    @property
+    def parts(self) -> dict:
+        """{"q": slice, "qd": ..., "p": ..., "s": ...} in state order ("s" only with spools)."""
+        names = ("q", "qd", "p", "s") if self.spool else ("q", "qd", "p")
+        return {name: getattr(self, name) for name in names}
+
+    @property
+    def size(self) -> int:
+        return len(self.parts) * self.n
+
+    def names(self) -> list:
+        """Signal names of the state entries, 1-based per PAM: q[1].. qd[1].. p[1].. s[1]..
+        (as the co-simulation's model-based blocks name their measurements)."""
+        return [f"{part}[{k + 1}]" for part in self.parts for k in range(self.n)]
+
+    def units(self) -> list:
+        """The unit of each state entry (STATE_UNITS), in the order of names()."""
+        return [STATE_UNITS[part] for part in self.parts for _ in range(self.n)]
 
 
 @dataclass
@@ -76,6 +137,16 @@ class ActuatedArm:
         n = self.n
         return (ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("p", n), ca.SX.sym("s", n),
                 ca.SX.sym("u", n), ca.SX.sym("a", n))
+
+    @property
+    def layout(self) -> StateLayout:
+        """The state of `ode`, `implicit` and `simulate` (valve commands): x = [q; qd; p; s]."""
+        return StateLayout(self.n)
+
+    @property
+    def setpoint_layout(self) -> StateLayout:
+        """The state of the set-point variant (`setpoint_ode`, `setpoint_implicit`): x = [q; qd; p]."""
+        return StateLayout(self.n, spool=False)
 
     @property
     def payload(self) -> float:

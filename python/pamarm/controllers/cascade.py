@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..arm.statics import P_MAX_GAUGE
 from ..errors import InputError, require_positive
-from ..plant import ActuatedArm
+from ..plant import ActuatedArm, StateLayout
 from ..units import P_ATM
 from .design import _checked_linear, loop_margins
 from .discrete import TipIntegral, _vector
@@ -80,19 +80,19 @@ def cascade_loop(linear: control.StateSpace, time_constant: float, dt: float) ->
     """
     linear = _checked_linear(linear)
     T, dt = require_positive("time_constant", time_constant), require_positive("dt", dt)
-    n = linear.nstates // 4
+    layout = StateLayout(linear.nstates // 4)
+    n, size = layout.n, layout.size
     A = linear.A
-    discrete = control.c2d(control.ss(A, linear.B, np.eye(4 * n), 0.0), dt, "zoh")
+    discrete = control.c2d(control.ss(A, linear.B, np.eye(size), 0.0), dt, "zoh")
     C_tip = np.hstack([linear.C[:3], np.zeros((3, 3))])
-    A_open = np.block([[discrete.A, np.zeros((4 * n, 3))], [dt * linear.C[:3], np.eye(3)]])
+    A_open = np.block([[discrete.A, np.zeros((size, 3))], [dt * linear.C[:3], np.eye(3)]])
     B = np.vstack([discrete.B, np.zeros((3, discrete.B.shape[1]))])
-    B_payload = B[:, n:n + 1] if linear.ninputs == n + 1 else np.zeros((4 * n + 3, 1))
-    rows = np.arange(2 * n, 3 * n)
-    gain = A[rows, 3 * n + rows - 2 * n]                      # d(dp_k/dt)/ds_k
+    B_payload = B[:, n:n + 1] if linear.ninputs == n + 1 else np.zeros((size + 3, 1))
+    gain = np.diag(A[layout.p, layout.s])                     # d(dp_k/dt)/ds_k
     G_set = np.diag(1.0 / (T * gain))
-    G_state = np.zeros((n, 4 * n + 3))
-    G_state[:, 2 * n:3 * n] = -G_set
-    G_state[:, :2 * n] = -A[rows, :2 * n] / gain[:, None]
+    G_state = np.zeros((n, size + 3))
+    G_state[:, layout.p] = -G_set
+    G_state[:, layout.arm] = -A[layout.p, layout.arm] / gain[:, None]
     return CascadeLoop(A_open=A_open, B_valve=B[:, :n], G_state=G_state, G_set=G_set,
                        B_payload=B_payload, C_tip=C_tip)
 
@@ -112,6 +112,7 @@ def design_cascade(linear: control.StateSpace, point: Equilibrium, dt: float, *,
         raise InputError("point", type(point).__name__, "an Equilibrium")
     loop = cascade_loop(linear, time_constant, dt)
     n = loop.B_valve.shape[1]
+    size = StateLayout(n).size
     tip_scale = require_positive("tip_scale", tip_scale)
     scale = np.concatenate([np.full(n, require_positive("q_scale", q_scale)),
                             np.full(n, require_positive("qd_scale", qd_scale)),
@@ -121,12 +122,12 @@ def design_cascade(linear: control.StateSpace, point: Equilibrium, dt: float, *,
                                                                     integral_time))])
     S = np.diag(scale)
     tip_rows = loop.C_tip @ S / tip_scale
-    Q = np.eye(4 * n + 3) + tip_rows.T @ tip_rows
+    Q = np.eye(size + 3) + tip_rows.T @ tip_rows
     u_scale = require_positive("setpoint_scale", setpoint_scale)
     K_scaled, _, _ = control.dlqr(np.linalg.solve(S, loop.A_inner @ S),
                                   np.linalg.solve(S, loop.B_set) * u_scale, Q, np.eye(n))
     gain = u_scale * K_scaled @ np.linalg.inv(S)
-    return CascadeDesign(state_gain=gain[:, :4 * n], integral_gain=gain[:, 4 * n:],
+    return CascadeDesign(state_gain=gain[:, :size], integral_gain=gain[:, size:],
                          time_constant=time_constant, dt=dt, point=point, linear=linear)
 
 
@@ -145,10 +146,11 @@ class TipCascade(TipIntegral):
         self.design = design
         self.inner = PressureInversion(plant, design.dt, design.time_constant)
         self.n = self.n_q = plant.n
+        self.layout = plant.layout
         self.dt = design.dt
         self.tip_position = plant.model.tip_position
         self.x0 = design.point.x
-        self.p0 = design.point.x[2 * self.n:3 * self.n]
+        self.p0 = design.point.x[self.layout.p]
         self.lower, self.upper = P_ATM, P_ATM + P_MAX_GAUGE
         self.mean_flow = self.inner.mean_edge_flow(self.p0)
         self.reset()
@@ -158,7 +160,9 @@ class TipCascade(TipIntegral):
         valve gain: the spool of the linearization (on an edge, the nonlinear spool differs
         from it by the edge-to-mean gain ratio, 0.6 or 1.8 or so)."""
         flow = np.asarray(self.inner.valve_flow(x)).ravel()
-        return np.concatenate([x[:3 * self.n], flow / self.mean_flow])
+        linear = np.array(x, dtype=float)
+        linear[self.layout.s] = flow / self.mean_flow
+        return linear
 
     def raw_set_points(self, x, x_ref=None, p_ff=None) -> np.ndarray:
         """Unclipped absolute set points; x_ref / p_ff replace the equilibrium (tracking)."""
@@ -172,13 +176,13 @@ class TipCascade(TipIntegral):
 
     def command(self, measurement, reference, x_ref=None, p_ff=None, v_ff=None) -> np.ndarray:
         """Valve commands for the state `measurement` and the tip target `reference`."""
-        x = _vector("measurement", measurement, 4 * self.n)
+        x = _vector("measurement", measurement, self.layout.size)
         _vector("reference", reference, 3)
         return self.inner.commands(x, self.set_points(x, x_ref, p_ff), v_ff)
 
     def advance(self, measurement, reference, x_ref=None, p_ff=None):
         """Integrate the tip error unless a clipped set point would be pushed further."""
-        x = _vector("measurement", measurement, 4 * self.n)
+        x = _vector("measurement", measurement, self.layout.size)
         error = self.tip(x) - _vector("reference", reference, 3)
         self._integrate(error, self.raw_set_points(x, x_ref, p_ff), self.design.integral_gain,
                         self.lower, self.upper)

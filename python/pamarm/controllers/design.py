@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError, require_positive
-from ..plant import ActuatedArm
+from ..plant import ActuatedArm, StateLayout
 from .discrete import PressurePid, TipLqr
 from .linearize import Equilibrium, pam_labels
 
@@ -32,10 +32,11 @@ def _checked_linear(linear) -> control.StateSpace:
 def pressure_loop_plant(linear: control.StateSpace, k: int) -> control.StateSpace:
     """Chamber + valve of PAM k: u_k -> p_k with the arm held (states p_k, s_k of the model)."""
     linear = _checked_linear(linear)
-    n = linear.nstates // 4
+    layout = StateLayout(linear.nstates // 4)
+    n = layout.n
     if not 0 <= k < n:
         raise InputError("k", k, f"a PAM index in 0..{n - 1}")
-    index = [2 * n + k, 3 * n + k]
+    index = [layout.p.start + k, layout.s.start + k]
     A = linear.A[np.ix_(index, index)]
     B = linear.B[index, k:k + 1]
     label = pam_labels(n)[k]

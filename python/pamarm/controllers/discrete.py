@@ -11,6 +11,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError, require_positive
+from ..plant import StateLayout
 
 COMMAND_LIMIT = 1.0
 """Valve commands saturate at +-1 (full supply / full exhaust opening)."""
@@ -104,7 +105,7 @@ class TipIntegral:
         self.integral = np.zeros(3)
 
     def tip(self, x) -> np.ndarray:
-        return np.asarray(self.tip_position(x[:self.n_q])).ravel()
+        return np.asarray(self.tip_position(x[StateLayout(self.n_q).q])).ravel()
 
     def _integrate(self, error, raw, integral_gain, lower, upper):
         """Add dt * error unless an output beyond [lower, upper] would be pushed further."""

@@ -93,10 +93,9 @@ class TrackingCascade:
                              f"{cascade.n} PAMs")
         self.cascade, self.plan, self.n, self.dt = cascade, feedforward, cascade.n, cascade.dt
         self.start_time = float(start_time)
-        linear = cascade.design.linear
-        rows = np.arange(2 * self.n, 3 * self.n)
-        self._gain = linear.A[rows, rows + self.n]              # d(dp/dt)/ds, mean edge gain
-        self._pump = linear.A[rows, :2 * self.n]
+        linear, layout = cascade.design.linear, cascade.layout
+        self._gain = np.diag(linear.A[layout.p, layout.s])      # d(dp/dt)/ds, mean edge gain
+        self._pump = linear.A[layout.p, layout.arm]
         self.reset()
 
     def reset(self):
@@ -107,7 +106,7 @@ class TrackingCascade:
         plan = self.plan.at(self.time)
         x0 = self.cascade.x0
         n = self.n
-        q = x0[:n] if plan["q"] is None else plan["q"]
+        q = x0[self.cascade.layout.q] if plan["q"] is None else plan["q"]
         qd = np.zeros(n) if plan["q_rate"] is None else plan["q_rate"]
         spool = (plan["p_rate"] - self._pump @ np.concatenate([np.zeros(n), qd])) / self._gain
         x_ref = np.concatenate([q, qd, plan["p"], spool])

@@ -43,7 +43,7 @@ class PressureInversion:
         if not isinstance(plant, ActuatedArm):
             raise InputError("plant", type(plant).__name__, "an ActuatedArm")
         self.plant = plant
-        self.n = plant.n
+        self.n, self.layout = plant.n, plant.layout
         self.dt = require_positive("dt", dt)
         self.time_constant = require_positive("time_constant", time_constant)
         self.limit = require_positive("limit", limit)
@@ -53,9 +53,9 @@ class PressureInversion:
     @cached_property
     def law(self) -> ca.Function:
         """(x, p_set, v_ff) -> valve commands, unclipped (CasADi, one call per sample)."""
-        plant, n = self.plant, self.n
-        x, p_set, v_ff = ca.SX.sym("x", 4 * n), ca.SX.sym("p_set", n), ca.SX.sym("v_ff", n)
-        q, qd, p = x[:n], x[n:2 * n], x[2 * n:3 * n]
+        plant, n, layout = self.plant, self.n, self.layout
+        x, p_set, v_ff = ca.SX.sym("x", layout.size), ca.SX.sym("p_set", n), ca.SX.sym("v_ff", n)
+        q, qd, p = x[layout.q], x[layout.qd], x[layout.p]
         flow = plant.valve.flow_arguments()
         commands = []
         for k, chamber in enumerate(plant.chambers):
@@ -77,21 +77,22 @@ class PressureInversion:
         """[x; p_set] -> clipped valve commands, p_set on the controller's basis (gauge with
         gauge=True) and no rate feedforward: command() as one Function of one vector, for a
         co-simulation FunctionBlock."""
-        n = self.n
-        inputs = ca.SX.sym("x_p_set", 5 * n)
-        commands = self.law(inputs[:4 * n], inputs[4 * n:] + self.reference_offset, ca.DM.zeros(n))
+        n, size = self.n, self.layout.size
+        inputs = ca.SX.sym("x_p_set", size + n)
+        commands = self.law(inputs[:size], inputs[size:] + self.reference_offset, ca.DM.zeros(n))
         return ca.Function("pressure_loop", [inputs], [ca.fmin(ca.fmax(commands, -self.limit), self.limit)],
                            ["x_p_set"], ["u"])
 
     @cached_property
     def valve_flow(self) -> ca.Function:
         """x -> net mass flow into each chamber (kg/s) at the state's spools and pressures."""
-        plant, n = self.plant, self.n
-        x = ca.SX.sym("x", 4 * n)
+        plant, layout = self.plant, self.layout
+        x = ca.SX.sym("x", layout.size)
+        s, p = x[layout.s], x[layout.p]
         flows = []
-        for k in range(n):
+        for k in range(self.n):
             inflow, outflow = proportional_valve_flows(
-                x[3 * n + k], plant.supply_pressure, x[2 * n + k], plant.valve.exhaust_pressure,
+                s[k], plant.supply_pressure, p[k], plant.valve.exhaust_pressure,
                 **plant.valve.flow_arguments())
             flows.append(inflow - outflow)
         return ca.Function("valve_flow", [x], [ca.vertcat(*flows)], ["x"], ["m_dot"])
@@ -122,7 +123,7 @@ class PressureInversion:
 
     def command(self, measurement, reference) -> np.ndarray:
         """Valve commands for the state `measurement` and set points (+ rates) `reference`."""
-        x = _vector("measurement", measurement, 4 * self.n)
+        x = _vector("measurement", measurement, self.layout.size)
         reference = np.ravel(np.asarray(reference, dtype=float))
         if reference.size not in (self.n, 2 * self.n):
             raise InputError("reference", reference.tolist(),

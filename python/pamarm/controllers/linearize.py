@@ -40,27 +40,27 @@ class PayloadPlant:
         if not isinstance(plant, ActuatedArm):
             raise InputError("plant", type(plant).__name__, "an ActuatedArm")
         self.plant = plant
-        self.n = plant.n
+        self.n, self.layout = plant.n, plant.layout
 
     @cached_property
     def ode(self) -> ca.Function:
         """xdot = f(x, u, payload) (x = [q; qd; p; s], u valve commands, payload kg)."""
-        n = self.n
-        x, u, mass = ca.SX.sym("x", 4 * n), ca.SX.sym("u", n), ca.SX.sym("payload")
-        arm_state = x[:2 * n]
-        gauge = x[2 * n:3 * n] - P_ATM
+        layout = self.layout
+        x, u, mass = ca.SX.sym("x", layout.size), ca.SX.sym("u", self.n), ca.SX.sym("payload")
+        arm_state = x[layout.arm]
+        gauge = x[layout.p] - P_ATM
         model = self.plant.model
         correction = model.ode(arm_state, ca.vertcat(gauge, mass)) \
             - model.ode(arm_state, ca.vertcat(gauge, self.plant.payload))
-        xdot = self.plant.ode(x, u) + ca.vertcat(correction, ca.DM.zeros(2 * n))
+        xdot = self.plant.ode(x, u)
+        xdot[layout.arm] += correction
         return ca.Function("actuated_arm_payload_ode", [x, u, mass], [xdot],
                            ["x", "u", "payload"], ["xdot"], {"cse": True})
 
     @cached_property
     def jacobians(self) -> ca.Function:
         """(A, B, B_payload) = d xdot / d (x, u, payload) by CasADi AD."""
-        n = self.n
-        x, u, mass = ca.SX.sym("x", 4 * n), ca.SX.sym("u", n), ca.SX.sym("payload")
+        x, u, mass = ca.SX.sym("x", self.layout.size), ca.SX.sym("u", self.n), ca.SX.sym("payload")
         xdot = self.ode(x, u, mass)
         return ca.Function("actuated_arm_jacobians", [x, u, mass],
                            [ca.jacobian(xdot, x), ca.jacobian(xdot, u),
@@ -70,7 +70,7 @@ class PayloadPlant:
     def integrator(self, dt: float, rtol: float = 1e-6, atol: float = 1e-8):
         """CVODES over one step dt with (u, payload) held: call with x0 and p=[u; payload]."""
         n = self.n
-        x, w = ca.SX.sym("x", 4 * n), ca.SX.sym("w", n + 1)
+        x, w = ca.SX.sym("x", self.layout.size), ca.SX.sym("w", n + 1)
         return ca.integrator("actuated_arm_payload_step", "cvodes",
                              {"x": x, "p": w, "ode": self.ode(x, w[:n], w[n])}, 0.0, dt,
                              {"abstol": atol, "reltol": rtol, "max_num_steps": 100000})
@@ -130,15 +130,17 @@ def linearize(plant: ActuatedArm, point: Equilibrium, *, payload_input: bool = T
         raise InputError("point", type(point).__name__, "an Equilibrium")
     payload_plant = PayloadPlant(plant)
     A, B, Bw = (np.asarray(m) for m in payload_plant.jacobians(point.x, point.u, point.payload))
-    n = plant.n
+    n, layout = plant.n, plant.layout
     q = ca.SX.sym("q", n)
     tip_jacobian = ca.Function("tip_jacobian", [q], [ca.jacobian(plant.model.tip_position(q), q)])
-    C_tip = np.zeros((3, 4 * n))
-    C_tip[:, :n] = np.asarray(tip_jacobian(point.x[:n]))
+    C_tip = np.zeros((3, layout.size))
+    C_tip[:, layout.q] = np.asarray(tip_jacobian(point.x[layout.q]))
     rows, outputs = [C_tip], ["tip_x", "tip_y", "tip_z"]
     labels = pam_labels(n)
     if pressure_outputs:
-        rows.append(np.hstack([np.zeros((n, 2 * n)), np.eye(n), np.zeros((n, n))]))
+        C_pressure = np.zeros((n, layout.size))
+        C_pressure[:, layout.p] = np.eye(n)
+        rows.append(C_pressure)
         outputs += [f"p{label}" for label in labels]
     C = np.vstack(rows)
     inputs = [f"u{label}" for label in labels]

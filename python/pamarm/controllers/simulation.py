@@ -46,7 +46,7 @@ def closed_loop(plant, controller, x0, references, payloads, dt: float, *,
         result = step(x0=states[-1], p=np.concatenate([u, [payloads[k]]]))
         states.append(np.asarray(result["xf"]).ravel())
     states = np.array(states)
-    tips = np.asarray(plant.model.tip_position.map(steps + 1)(states[:, :n].T)).T
+    tips = np.asarray(plant.model.tip_position.map(steps + 1)(states[:, plant.layout.q].T)).T
     frame = pd.DataFrame(states, columns=state_names(n))
     frame[["tip_x", "tip_y", "tip_z"]] = tips
     frame[[f"u{label}" for label in pam_labels(n)]] = np.vstack([commands,

@@ -24,6 +24,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..native import generated_source, shared_library
+from ..plant import StateLayout
 from ..units import P_ATM
 
 HESSIANS = ("exact", "coupled", "static")
@@ -52,10 +53,11 @@ def point_derivatives(model, scales, acceleration_scale: float = 1.0,
     if hessian not in HESSIANS:
         raise InputError("hessian", hessian, f"one of {HESSIANS}")
     n = model.n_q
-    w = ca.SX.sym("w", 4 * n)
-    scaled = ca.DM(np.asarray(scales, dtype=float)[:3 * n]) * w[:3 * n]
-    q, qd, p = scaled[:n], scaled[n:2 * n], scaled[2 * n:3 * n]
-    a = acceleration_scale * w[3 * n:]
+    states = StateLayout(n, spool=False)                 # w = [q; qd; p; a]
+    w = ca.SX.sym("w", states.size + n)
+    scaled = ca.DM(np.asarray(scales, dtype=float)[:states.size]) * w[:states.size]
+    q, qd, p = scaled[states.q], scaled[states.qd], scaled[states.p]
+    a = acceleration_scale * w[states.size:]
     payload = model.description.payload_mass
     static = model.gravity(q, payload) + model.pam_forces(q, p - P_ATM)
     residual = (model.inertial_forces(q, qd, a) + static + ca.DM(model.damping) * qd) \
@@ -68,12 +70,13 @@ def point_derivatives(model, scales, acceleration_scale: float = 1.0,
         hess = ca.hessian(ca.dot(lam, static) / force_scale, w)[0]
     if hessian == "coupled":
         inertial = ca.dot(lam, model.inertial_forces(q, qd, a)) / force_scale
-        w_q, w_qd, w_a = w[:n], w[n:2 * n], w[3 * n:]
+        accelerations = slice(states.size, None)
+        w_q, w_qd, w_a = w[states.q], w[states.qd], w[accelerations]
         q_a = ca.jacobian(ca.gradient(inertial, w_a), w_q)      # rows a, columns q
-        blocks = ca.SX(4 * n, 4 * n)
-        blocks[3 * n:, :n] = q_a
-        blocks[:n, 3 * n:] = q_a.T
-        blocks[n:2 * n, n:2 * n] = ca.hessian(inertial, w_qd)[0]
+        blocks = ca.SX(w.numel(), w.numel())
+        blocks[accelerations, states.q] = q_a
+        blocks[states.q, accelerations] = q_a.T
+        blocks[states.qd, states.qd] = ca.hessian(inertial, w_qd)[0]
         hess = hess + blocks
     hess = ca.triu(hess)
     functions = [ca.Function("pam_residual", [w], [residual], ["w"], ["r"], {"cse": True}),

@@ -28,7 +28,7 @@ from ..arm.statics import P_MAX_GAUGE, inverse_statics, static_balance
 from ..errors import (InputError, NoSolutionError, require_bool, require_finite, require_integer,
                       require_positive)
 from ..pam.metrics import free_length
-from ..plant import ActuatedArm
+from ..plant import ActuatedArm, StateLayout
 from ..units import P_ATM
 from .collocation import radau_scheme
 from .derivatives import HESSIANS, point_derivatives
@@ -109,6 +109,11 @@ class OptimalTrajectory:
     solution: dict = field(repr=False, default=None)
 
     @property
+    def layout(self) -> StateLayout:
+        """The layout of the states: [q; qd; p; s] with valve commands, [q; qd; p] with set points."""
+        return StateLayout(self.commands.shape[1], spool=self.controls == "valve")
+
+    @property
     def tip_error(self) -> float:
         """Distance (m) of the final tip from the target."""
         return float(np.linalg.norm(self.tip[-1] - np.asarray(self.target.tip)))
@@ -120,7 +125,7 @@ class OptimalTrajectory:
     def to_frame(self) -> pd.DataFrame:
         """Nodes as rows: time, commands (held from the node on; set points as gauge Pa),
         chamber gauge pressures, PAM length changes, tip position; units in attrs."""
-        n = self.commands.shape[1]
+        n, layout = self.commands.shape[1], self.layout
         commands = np.vstack([self.commands, self.commands[-1:]])
         if self.controls == "setpoint":
             commands = commands - P_ATM
@@ -131,10 +136,11 @@ class OptimalTrajectory:
 
         for k in range(n):
             add(self.command_name(k), commands[:, k], "1" if self.controls == "valve" else "Pa")
+        gauge, lengths = self.states[:, layout.p] - P_ATM, self.states[:, layout.q]
         for k in range(n):
-            add(f"pam[{k + 1}].p_gauge", self.states[:, 2 * n + k] - P_ATM, "Pa")
+            add(f"pam[{k + 1}].p_gauge", gauge[:, k], "Pa")
         for k in range(n):
-            add(f"q[{k + 1}]", self.states[:, k], "m")
+            add(f"q[{k + 1}]", lengths[:, k], "m")
         for axis, values in zip("xyz", self.tip.T):
             add(f"tip.{axis}", values, "m")
         frame = pd.DataFrame(columns)
@@ -174,6 +180,7 @@ class ReachProblem:
         self.air_budget = None if air_budget is None else require_positive("air_budget",
                                                                            air_budget)
         self.plant, self.n = plant, plant.n
+        self.layout = plant.layout if controls == "valve" else plant.setpoint_layout
         self.intervals, self.degree = intervals, degree
         self.controls, self.objective, self.hessian = controls, objective, hessian
         self.with_orientation, self.with_angles, self.n_waypoints = \
@@ -209,7 +216,7 @@ class ReachProblem:
         """Tip position, tip z axis and bending vectors (bx, by per section) of a scaled state."""
         model = self.plant.model
         z = ca.SX.sym("z", self.scales.size)
-        q = SCALE_Q * z[:self.n]
+        q = SCALE_Q * z[self.layout.q]
         bending = []
         for i, section in enumerate(model.description.sections):
             _, bx, by = bending_vector([q[3 * i + j] for j in range(3)], section.radius,
@@ -226,10 +233,9 @@ class ReachProblem:
 
     def _held(self, final, command):
         """End conditions that hold the pressures: closed valves, or set point = pressure."""
-        n = self.n
         if self.controls == "valve":
-            return final[3 * n:]
-        return final[2 * n:3 * n] - command
+            return final[self.layout.s]
+        return final[self.layout.p] - command
 
     def _build(self):
         n, d, N = self.n, self.degree, self.intervals
@@ -254,7 +260,7 @@ class ReachProblem:
         ZC = self._collocation_states(Z, ZI)
 
         zdot, drawn = point(ZC, AC, ca.reshape(ca.repmat(U, d, 1), n, N * d))
-        W = ca.vertcat(ZC[:3 * n, :], AC)
+        W = ca.vertcat(ZC[:self.plant.setpoint_layout.size, :], AC)   # w = [q; qd; p; a]
         residual = self.derivatives.residual.map(K)(W)
         collocation = []
         for j in range(d):
@@ -266,7 +272,7 @@ class ReachProblem:
         tip, axis, bending = pose(final)
         equalities = [ca.vec(ca.vertcat(*collocation)), ca.MX.zeros(n * K),
                       10.0 * (tip - target),                   # in dm
-                      final[n:2 * n], AC[:, -1], self._held(final, U[:, -1])]
+                      final[self.layout.qd], AC[:, -1], self._held(final, U[:, -1])]
         if self.with_orientation:
             equalities.append(axis - axis_target)
         if self.with_angles:
@@ -298,7 +304,7 @@ class ReachProblem:
         parameters = [target, axis_target, angle_target, ca.vec(waypoint_tips),
                       ca.vec(waypoint_weights)]
         (variables if self.objective == "time" else parameters).append(T)
-        self._layout = [Z.shape, ZI.shape, AC.shape, U.shape]
+        self._variable_shapes = [Z.shape, ZI.shape, AC.shape, U.shape]
         x, p = ca.vertcat(*variables), ca.vertcat(*parameters)
         g_other = ca.vertcat(*equalities, *inequalities)
         g = g_other + ca.vertcat(ca.MX(residual_row, 1), ca.vec(residual),
@@ -336,16 +342,18 @@ class ReachProblem:
         return ca.reshape(ca.vertcat(ca.reshape(ZI, size * (d - 1), N), Z[:, 1:]), size, N * d)
 
     def _point_column(self, k, local):
-        """NLP index of entry `local` of point k's w = [z (3 n) of its collocation state;
-        AC column k]; the last point of interval i is node i + 1."""
+        """NLP index of entry `local` of point k's w = [q; qd; p of its collocation state
+        (the set-point layout, also in the valve form); AC column k]; the last point of
+        interval i is node i + 1."""
         n, size, N, d = self.n, self.scales.size, self.intervals, self.degree
+        states = self.plant.setpoint_layout.size
         interval, j = divmod(k, d)
         zi_offset = size * (N + 1)
         local = np.asarray(local)
         state = (interval + 1) * size if j == d - 1 else \
             zi_offset + (interval * (d - 1) + j) * size
-        return np.where(local < 3 * n, state + local,
-                        zi_offset + size * N * (d - 1) + k * n + (local - 3 * n))
+        return np.where(local < states, state + local,
+                        zi_offset + size * N * (d - 1) + k * n + (local - states))
 
     def _jacobian(self, x, p, g, g_other, W, residual_row):
         """jac_g: CasADi's Jacobian of the cheap rows plus the point Jacobians of the residual."""
@@ -407,7 +415,7 @@ class ReachProblem:
 
     def _unpack(self, x):
         parts, offset = [], 0
-        for rows, cols in self._layout:
+        for rows, cols in self._variable_shapes:
             parts.append(np.asarray(x[offset:offset + rows * cols]).reshape((rows, cols),
                                                                             order="F"))
             offset += rows * cols
@@ -423,15 +431,16 @@ class ReachProblem:
     def _quasi_static_path(self, x0, statics):
         """q(b) along the pressure blend b in [0, 1] from x0's pressures to the statics',
         as a cubic spline through equilibria (Newton, each from the previous one)."""
-        n = self.n
+        layout = self.layout
         balance = static_balance(self.plant.model)
-        start, end = x0[2 * n:3 * n] - P_ATM, statics.pressures
+        start, end = x0[layout.p] - P_ATM, statics.pressures
         fractions = np.linspace(0.0, 1.0, _GUESS_SAMPLES)
-        poses = [x0[:n]]
+        q0 = x0[layout.q]
+        poses = [q0]
         for fraction in fractions[1:-1]:
             q, converged, _, _ = balance.solve(start + fraction * (end - start),
                                                self.plant.payload, poses[-1])
-            poses.append(q if converged else x0[:n] + fraction * (statics.q - x0[:n]))
+            poses.append(q if converged else q0 + fraction * (statics.q - q0))
         poses.append(statics.q)
         return CubicSpline(fractions, np.array(poses), axis=0)
 
@@ -439,7 +448,7 @@ class ReachProblem:
         """The quasi-static reach: pressures blended from x0's to the inverse statics' by a
         smooth step b(t) (zero rate and acceleration at both ends), q(t) the equilibrium at those pressures, qd and accelerations its
         time derivatives; set points that make the pressure loop follow (closed valves)."""
-        n, d, N = self.n, self.degree, self.intervals
+        n, d, N, layout = self.n, self.degree, self.intervals, self.layout
         tau = radau_scheme(d)[0]
         x_end = self._final_state(statics)
         path = self._quasi_static_path(x0, statics)
@@ -452,11 +461,11 @@ class ReachProblem:
             rate = 30.0 * (fraction * rest) ** 2 / duration
             rate_of_rate = 60.0 * fraction * rest * (rest - fraction) / duration ** 2
             state = x0 + blend * (x_end - x0)
-            state[:n] = path(blend)
-            state[n:2 * n] = slope(blend) * rate
+            state[layout.q] = path(blend)
+            state[layout.qd] = slope(blend) * rate
             acceleration = curvature(blend) * rate ** 2 + slope(blend) * rate_of_rate
             if self.controls == "valve":
-                state[3 * n:] = 0.0
+                state[layout.s] = 0.0
             return state / self.scales, acceleration / SCALE_A
 
         Z = np.column_stack([at(k / N)[0] for k in range(N + 1)])
@@ -464,8 +473,9 @@ class ReachProblem:
         ZC = np.column_stack([z for z, _ in points])
         AC = np.column_stack([a for _, a in points])
         if self.controls == "setpoint":
-            middle = 0.5 * (Z[2 * n:3 * n, :-1] + Z[2 * n:3 * n, 1:])
-            rate = (Z[2 * n:3 * n, 1:] - Z[2 * n:3 * n, :-1]) / (duration / N)
+            pressures = Z[layout.p]
+            middle = 0.5 * (pressures[:, :-1] + pressures[:, 1:])
+            rate = (pressures[:, 1:] - pressures[:, :-1]) / (duration / N)
             low, high = self._command_bounds()
             U = np.clip(middle + self.plant.pressure_time_constant * rate, low, high)
         else:
@@ -517,8 +527,7 @@ class ReachProblem:
                              f"{self.n_waypoints} waypoints, as the problem was built")
         plant, n, N, d = self.plant, self.n, self.intervals, self.degree
         if x0 is None:
-            x0 = plant.hanging_state()
-            x0 = x0 if self.controls == "valve" else x0[:3 * n]
+            x0 = plant.hanging_state()[:self.layout.size]      # set points: no spools
         x0 = np.asarray(x0, dtype=float)
         if x0.size != self.scales.size:
             raise InputError("x0", x0.size, f"{self.scales.size} states")
@@ -552,7 +561,8 @@ class ReachProblem:
         stats = solver.stats()
         Z, _, _, U, T = self._unpack(np.asarray(result["x"]).ravel())
         states = (Z * self.scales[:, None]).T
-        tips = np.array([np.asarray(plant.model.tip_position(x[:n])).ravel() for x in states])
+        tips = np.array([np.asarray(plant.model.tip_position(x[self.layout.q])).ravel()
+                         for x in states])
         trajectory = OptimalTrajectory(
             time=np.linspace(0.0, T if T is not None else target.duration, N + 1),
             states=states, commands=(U * self._command_scale()).T, tip=tips, target=target,

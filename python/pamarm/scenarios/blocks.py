@@ -33,14 +33,6 @@ def _plant(scenario: Scenario, name: str, options: dict):
     return scenario_plant(scenario, options.get("arm"), options.get("supply"), f"blocks.{name}")
 
 
-def _state_measurements(n: int):
-    """Input names and units of a block that measures the whole plant state [q; qd; p; s]."""
-    index = range(1, n + 1)
-    names = ([f"q[{k}]" for k in index] + [f"qd[{k}]" for k in index]
-             + [f"p[{k}]" for k in index] + [f"s[{k}]" for k in index])
-    return names, ["m"] * n + ["m/s"] * n + ["Pa"] * n + ["1"] * n
-
-
 def tip_cascade_block(scenario: Scenario, name: str, options: dict, step: float):
     """The optimized plan as feedforward plus the tip feedback (pamarm.controllers
     TrackingCascade: flow-inversion pressure loops inside, LQR with tip integral outside),
@@ -58,7 +50,7 @@ def tip_cascade_block(scenario: Scenario, name: str, options: dict, step: float)
     point = equilibrium(plant, pressures=np.clip(final, 0.0, None))
     design = design_cascade(linearize(plant, point), point, step)
     controller = TrackingCascade(design.controller(plant), feedforward)
-    measurements, units = _state_measurements(plant.n)
+    measurements, units = plant.layout.names(), plant.layout.units()
     return ControllerBlock(name, controller, measurements, [],
                            [f"u[{k}]" for k in range(1, plant.n + 1)], units, [], ["1"] * plant.n)
 
@@ -76,7 +68,7 @@ def pressure_loop_block(scenario: Scenario, name: str, options: dict, step: floa
                    f"blocks.{name}.time_constant")
     controller = PressureInversion(plant, step, time_constant=tau, gauge=True)
     index = range(1, plant.n + 1)
-    measurements, units = _state_measurements(plant.n)
+    measurements, units = plant.layout.names(), plant.layout.units()
     return FunctionBlock(name, controller.command_function, measurements + [f"p_set[{k}]" for k in index],
                          [f"u[{k}]" for k in index], units + ["Pa"] * plant.n, ["1"] * plant.n)
 

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from .arm.build import ArmBuild
+from .arm.description import PAMS_PER_SECTION
 from .arm.dynamics import ArmModel
 from .arm.statics import PressureRamp
 from .errors import InputError, require_positive
@@ -114,12 +115,12 @@ class ActuatedArm:
         require_positive("supply_pressure", self.supply_pressure)
         require_positive("pressure_time_constant", self.pressure_time_constant)
         self.n = self.model.n_q
-        self.chambers = [ChamberParameters(pam=self.model.pams[k // 3],
+        self.chambers = [ChamberParameters(pam=self.model.pams[k // PAMS_PER_SECTION],
                                            polytropic_exponent=self.polytropic_exponent,
                                            tubing_volume=self.tubing_volume)
                          for k in range(self.n)]
         self.rest_lengths = np.array([s.rest_length for s in self.model.description.sections
-                                      for _ in range(3)])
+                                      for _ in range(PAMS_PER_SECTION)])
 
     @classmethod
     def from_build(cls, build: ArmBuild, **options) -> "ActuatedArm":

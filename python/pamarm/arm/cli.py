@@ -51,17 +51,19 @@ def pose_report(description, q) -> dict:
     """Per section h, theta, phi, the end points and the parameters used (r, h0, PAM angles)."""
     import numpy as np
 
+    from .description import PAMS_PER_SECTION
     from .kinematics import chain, section_shape
     q = np.asarray(q, dtype=float)
     sections = []
     for i, (section, pose) in enumerate(zip(description.sections, chain(description, q))):
-        dh, theta, phi = section_shape(q[3 * i:3 * i + 3], section.radius, section.pam_angles)
+        pams = q[PAMS_PER_SECTION * i:PAMS_PER_SECTION * (i + 1)]
+        dh, theta, phi = section_shape(pams, section.radius, section.pam_angles)
         sections.append({
             "section": i + 1,
             "h_m": float(section.rest_length + dh),
             "theta_deg": float(np.degrees(theta)),
             "phi_deg": float(np.degrees(phi)) if theta > 0.0 else 0.0,
-            "pam_length_changes_m": q[3 * i:3 * i + 3].tolist(),
+            "pam_length_changes_m": pams.tolist(),
             "bend_end_m": np.asarray(pose.bend_end).ravel().tolist(),
             "end_m": np.asarray(pose.end).ravel().tolist(),
             "parameters": {"r_m": section.radius, "h0_m": section.rest_length,

@@ -15,6 +15,10 @@ from ..errors import (InputError, require_bool, require_finite, require_integer,
                       require_positive)
 from ..units import G_STANDARD, parse_quantity
 
+PAMS_PER_SECTION = 3
+"""PAMs in every bending section: generalized coordinate k = PAMS_PER_SECTION i + j is the
+length change of PAM j of section i (0-based), so k // PAMS_PER_SECTION is its section."""
+
 PAYLOAD_PLACES = ("divider_centre", "tip")
 """Where the payload hangs: centre of the last divider (seed Sec. 5.4) or its far end."""
 
@@ -90,8 +94,8 @@ def _parse_section(data, prefix: str) -> dict:
         if key in _SECTION_DIMENSIONS:
             values[key] = parse_quantity(value, _SECTION_DIMENSIONS[key], name)
         elif key == "pam_angles":
-            if not isinstance(value, (list, tuple)) or len(value) != 3:
-                raise InputError(name, value, "a list of 3 angles")
+            if not isinstance(value, (list, tuple)) or len(value) != PAMS_PER_SECTION:
+                raise InputError(name, value, f"a list of {PAMS_PER_SECTION} angles")
             values[key] = tuple(parse_quantity(a, "angle", f"{name}[{j}]")
                                 for j, a in enumerate(value))
         elif key == "ossicles":
@@ -121,11 +125,11 @@ def _validate_section(v: dict, prefix: str) -> None:
         raise InputError(f"{prefix}.divider_centre_offset", v["divider_centre_offset"],
                          f"a number <= divider_length ({v['divider_length']})")
     angles = v["pam_angles"]
-    if not isinstance(angles, (list, tuple)) or len(angles) != 3:
-        raise InputError(f"{prefix}.pam_angles", angles, "3 angles in rad")
+    if not isinstance(angles, (list, tuple)) or len(angles) != PAMS_PER_SECTION:
+        raise InputError(f"{prefix}.pam_angles", angles, f"{PAMS_PER_SECTION} angles in rad")
     angles = [require_finite(f"{prefix}.pam_angles[{j}]", a) for j, a in enumerate(angles)]
-    for j in range(3):
-        for k in range(j + 1, 3):
+    for j in range(PAMS_PER_SECTION):
+        for k in range(j + 1, PAMS_PER_SECTION):
             gap = abs(math.remainder(angles[j] - angles[k], 2.0 * math.pi))
             if gap < _MIN_PAM_SEPARATION:
                 raise InputError(f"{prefix}.pam_angles", tuple(angles),
@@ -177,7 +181,7 @@ class ArmDescription:
     @property
     def n_q(self) -> int:
         """Number of generalized coordinates, 3 N (one length change per PAM)."""
-        return 3 * len(self.sections)
+        return PAMS_PER_SECTION * len(self.sections)
 
     def replace(self, **changes) -> "ArmDescription":
         """A copy with some fields changed (validated)."""

@@ -22,7 +22,7 @@ from ..errors import InputError, require_bool, require_finite, require_integer, 
 from ..pam.models import check_model, force
 from ..pam.presets import load_preset
 from .buckling import buckling_load, unbraced_tension
-from .description import ArmDescription
+from .description import PAMS_PER_SECTION, ArmDescription
 from .kinematics import arc_position, chain, payload_position
 from .ossicles import ossicle_potential
 from ..units import P_ATM
@@ -226,8 +226,8 @@ class ArmModel:
         forces = []
         for i, section in enumerate(self.description.sections):
             critical = buckling_load(self.pams[i])
-            for j in range(3):
-                k = 3 * i + j
+            for j in range(PAMS_PER_SECTION):
+                k = PAMS_PER_SECTION * i + j
                 tension = force(self.pams[i], section.rest_length + self._q[k],
                                 pressure[k], self.description.pam_model)
                 braced = section.ossicles or not self.buckling
@@ -382,9 +382,9 @@ class ArmModel:
         x = ca.vertcat(self._q, self._qd)
         pressure = ca.SX.sym("P_gauge", self.n_q)
         u = ca.vertcat(pressure, self._payload)
-        lengths = ca.vertcat(*[s.rest_length + self._q[3 * i + j]
+        lengths = ca.vertcat(*[s.rest_length + self._q[PAMS_PER_SECTION * i + j]
                                for i, s in enumerate(self.description.sections)
-                               for j in range(3)])
+                               for j in range(PAMS_PER_SECTION)])
         checks = [("every PAM length must stay > 0", _margin(lengths)),
                   ("absolute PAM pressure must be >= 0", _margin(pressure + P_ATM)),
                   ("payload mass must be >= 0", _margin(self._payload)),
@@ -397,7 +397,7 @@ class ArmModel:
         x = self._finite_vector("x", x, 2 * self.n_q)
         u = self._finite_vector("u", u, self.n_q + 1)
         for k in range(self.n_q):
-            if self.description.sections[k // 3].rest_length + x[k] <= 0.0:
+            if self.description.sections[k // PAMS_PER_SECTION].rest_length + x[k] <= 0.0:
                 raise InputError(f"x[{k}]", x[k], "a length change that keeps the PAM > 0")
             if u[k] < -P_ATM:
                 raise InputError(f"u[{k}]", u[k], f"a gauge pressure >= {-P_ATM} Pa")

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
-from .description import default_arm, with_ossicles
+from .description import PAMS_PER_SECTION, default_arm, with_ossicles
 from .statics import P_MAX_GAUGE, PressureRamp
 from .workspace import SEED_SHRINK, SEED_WORKSPACE_LOADS, combinations, workspace
 
@@ -126,10 +126,10 @@ def three_section_tests(description=None, loads=SEED_WORKSPACE_LOADS, tests=None
     for number, combination in enumerate(tests, start=1):
         for load in loads:
             ramp = PressureRamp(model, load)
-            pressures, step = np.zeros(3 * n), 0
+            pressures, step = np.zeros(PAMS_PER_SECTION * n), 0
             for section in reversed(range(n)):
                 for level in np.linspace(p_max / n_steps, p_max, n_steps):
-                    pressures[3 * section + combination[section]] = level
+                    pressures[PAMS_PER_SECTION * section + combination[section]] = level
                     solution = ramp.advance(pressures)
                     step += 1
                     row = {"test": number, "combination": "-".join(str(c + 1) for c in combination),

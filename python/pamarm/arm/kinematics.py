@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 
 from ..numeric import cos, is_symbolic, matmul, sin, sqrt, where
+from .description import PAMS_PER_SECTION
 
 _SERIES_BELOW = 1e-2
 """theta^2 below which the Taylor series replaces the exact expression (theta < 0.1)."""
@@ -68,7 +69,7 @@ def shape_matrix(r: float, pam_angles) -> np.ndarray:
     makes a shortened PAM lie on the inside of the bend (DESIGN slip 5).
     """
     angles = np.asarray(pam_angles, dtype=float)
-    return np.column_stack([np.ones(3), -r * np.cos(angles), -r * np.sin(angles)])
+    return np.column_stack([np.ones(PAMS_PER_SECTION), -r * np.cos(angles), -r * np.sin(angles)])
 
 
 def bending_vector(dl, r: float, pam_angles):
@@ -78,7 +79,7 @@ def bending_vector(dl, r: float, pam_angles):
     and theta = |b| = 2 sqrt(l1^2+l2^2+l3^2-l1 l2-l1 l3-l2 l3)/(3 r) (Seed Eq. 6.4).
     """
     inverse = np.linalg.inv(shape_matrix(r, pam_angles))
-    return tuple(sum(inverse[k, j] * dl[j] for j in range(3)) for k in range(3))
+    return tuple(sum(inverse[k, j] * dl[j] for j in range(PAMS_PER_SECTION)) for k in range(3))
 
 
 def section_shape(dl, r: float, pam_angles):
@@ -99,7 +100,7 @@ def pam_length_changes(h_change, theta, phi, r: float, pam_angles):
     Seed Eq. 5.23 with the sign fixed (DESIGN slip 5): a contracted PAM is on the inside.
     """
     angles = np.asarray(pam_angles, dtype=float)
-    return [h_change - r * theta * cos(angles[j] - phi) for j in range(3)]
+    return [h_change - r * theta * cos(angles[j] - phi) for j in range(PAMS_PER_SECTION)]
 
 
 def arc_position(h, bx, by, s=1.0):
@@ -176,7 +177,7 @@ def chain(description, q) -> list:
     frame = ca.DM.eye(3) if symbolic else np.eye(3)
     poses = []
     for i, section in enumerate(description.sections):
-        dl = [q[3 * i + j] for j in range(3)]
+        dl = [q[PAMS_PER_SECTION * i + j] for j in range(PAMS_PER_SECTION)]
         dh, bx, by = bending_vector(dl, section.radius, section.pam_angles)
         h = section.rest_length + dh
         local_rotation = arc_rotation(bx, by)

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError, NoSolutionError, require_finite, require_nonnegative
+from .description import PAMS_PER_SECTION
 from .kinematics import bending_vector, chain, pam_length_changes, payload_position
 
 P_MAX_GAUGE = 621.0e3
@@ -73,7 +74,7 @@ class StaticBalance:
         self.balance = ca.Function("static_balance", [q, P, m],
                                    [residual, ca.jacobian(residual, q)])
         self.n_q = n
-        self.n_sections = n // 3
+        self.n_sections = n // PAMS_PER_SECTION
         self.q_bounds = self._q_bounds()
         typical = max(1.0, float(np.max(np.abs(self._evaluate_residual(
             np.zeros(n), np.full(n, P_MAX_GAUGE), 0.0)))))
@@ -90,8 +91,9 @@ class StaticBalance:
         lower, upper = [], []
         for section in self.description.sections:
             L_min, L_max = length_limits(load_preset(section.pam_preset))
-            lower += [max(0.6 * section.rest_length, 1.02 * L_min) - section.rest_length] * 3
-            upper += [0.98 * L_max - section.rest_length] * 3
+            lower += [max(0.6 * section.rest_length, 1.02 * L_min) - section.rest_length] \
+                * PAMS_PER_SECTION
+            upper += [0.98 * L_max - section.rest_length] * PAMS_PER_SECTION
         return np.array(lower), np.array(upper)
 
     def _evaluate_residual(self, q, P, m):
@@ -303,16 +305,17 @@ def single_pam_inverse(model, theta, active, payload=0.0) -> StaticSolution:
     description = model.description
     n = description.n_sections
     active = [int(a) for a in np.atleast_1d(active)]
-    if len(active) != n or any(a not in (0, 1, 2) for a in active):
-        raise InputError("active", active, f"{n} PAM indices in 0..2 (one per section)")
+    if len(active) != n or any(a not in range(PAMS_PER_SECTION) for a in active):
+        raise InputError("active", active,
+                         f"{n} PAM indices in 0..{PAMS_PER_SECTION - 1} (one per section)")
     phi = [description.sections[i].pam_angles[active[i]] for i in range(n)]
     theta, _ = check_angles(theta, phi, n)
     payload = require_nonnegative("payload", payload)
-    q = np.zeros(3 * n)
-    for i in range(n):
-        q[3 * i + active[i]] = -1.5 * description.sections[i].radius * theta[i]
-    indices = [3 * i + active[i] for i in range(n)]
-    P = np.zeros(3 * n)
+    indices = [PAMS_PER_SECTION * i + active[i] for i in range(n)]
+    q = np.zeros(PAMS_PER_SECTION * n)
+    for i, index in enumerate(indices):
+        q[index] = -1.5 * description.sections[i].radius * theta[i]
+    P = np.zeros(PAMS_PER_SECTION * n)
     for index in indices:
         P[index] = _pressure_for_balance(balance, q, P, payload, index)
     r = balance._evaluate_residual(q, P, payload)
@@ -349,7 +352,7 @@ class _InverseProblem:
     def __init__(self, model, target_kind):
         balance = static_balance(model)
         n = model.n_q
-        N = n // 3
+        N = n // PAMS_PER_SECTION
         q, p = ca.SX.sym("q", n), ca.SX.sym("p", n)        # p = P / P_MAX_GAUGE
         m = ca.SX.sym("m")
         weight = ca.SX.sym("w")                              # 1: pose constraint, 0: least squares
@@ -378,8 +381,8 @@ class _InverseProblem:
             return [model.tip_position(q)]
         rows = []
         for i, section in enumerate(model.description.sections):
-            _, bx, by = bending_vector([q[3 * i + j] for j in range(3)], section.radius,
-                                       section.pam_angles)
+            pams = [q[PAMS_PER_SECTION * i + j] for j in range(PAMS_PER_SECTION)]
+            _, bx, by = bending_vector(pams, section.radius, section.pam_angles)
             rows += [bx, by]
         return rows
 
@@ -432,8 +435,8 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0) -> St
     if kind == "tip":
         q0 = hanging
     else:
-        q0 = q0 + np.repeat([np.mean(hanging[3 * i:3 * i + 3])
-                             for i in range(description.n_sections)], 3)
+        q0 = q0 + np.repeat([np.mean(section) for section in
+                             np.reshape(hanging, (-1, PAMS_PER_SECTION))], PAMS_PER_SECTION)
     p0 = np.full(model.n_q, 0.1)
     q, P, success = problem.solve(target, payload, q0, p0, 1.0)
     balance = problem.balance
@@ -488,6 +491,6 @@ def proximal_correction(solution: StaticSolution, description, slope: float,
     threshold = require_nonnegative("threshold", threshold)
     moment = load_moment(description, solution.q, solution.payload)
     pressures = solution.pressures.copy()
-    active = int(np.argmax(pressures[:3]))
+    active = int(np.argmax(pressures[:PAMS_PER_SECTION]))        # a PAM of section 1
     pressures[active] = min(P_MAX_GAUGE, pressures[active] + slope * max(moment - threshold, 0.0))
     return replace(solution, pressures=pressures)

@@ -14,6 +14,7 @@ import numpy as np
 import shapely
 
 from ..errors import InputError, require_finite, require_nonnegative
+from .description import PAMS_PER_SECTION
 from .statics import P_MAX_GAUGE, PressureRamp
 
 SEED_SHRINK = 0.091
@@ -27,7 +28,7 @@ def combinations(n_sections: int):
     """All 3**N tuples of one active PAM index (0, 1, 2) per section, proximal first."""
     if int(n_sections) != n_sections or n_sections < 1:
         raise InputError("n_sections", n_sections, "an integer >= 1")
-    return list(product(range(3), repeat=int(n_sections)))
+    return list(product(range(PAMS_PER_SECTION), repeat=int(n_sections)))
 
 
 def plane_basis(gravity):
@@ -91,11 +92,11 @@ def tip_trace(model, combination, payload=0.0, p_max=P_MAX_GAUGE, n_steps=8):
     """
     n = len(combination)
     ramp = PressureRamp(model, payload)
-    pressures = np.zeros(3 * n)
+    pressures = np.zeros(PAMS_PER_SECTION * n)
     tips = [ramp.tip()]
     failures = 0
     for section in reversed(range(n)):
-        index = 3 * section + combination[section]
+        index = PAMS_PER_SECTION * section + combination[section]
         for level in np.linspace(p_max / n_steps, p_max, n_steps):
             pressures[index] = level
             solution = ramp.advance(pressures)
@@ -112,7 +113,7 @@ def workspace(model, payload=0.0, *, p_max=P_MAX_GAUGE, n_steps=8, shrink=SEED_S
     if not 0.0 < p_max <= P_MAX_GAUGE:
         raise InputError("p_max", p_max, f"a gauge pressure in (0, {P_MAX_GAUGE:g}] Pa")
     traces, failures = {}, 0
-    for combination in combinations(model.n_q // 3):
+    for combination in combinations(model.description.n_sections):
         trace, failed = tip_trace(model, combination, payload, p_max, n_steps)
         traces[combination] = trace
         failures += failed

@@ -11,6 +11,7 @@ from __future__ import annotations
 import casadi as ca
 
 from ..arm.build import ArmBuild
+from ..arm.description import PAMS_PER_SECTION
 from ..errors import InputError
 from ..pam.geometry import braid_length, internal_volume
 from ..units import P_ATM
@@ -38,8 +39,9 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
     acceleration = ca.SX.sym("a", n_q)
     q, qd = x[:n_q], x[n_q:]
     gauge = ca.vertcat(u[:n_q] - p[0], u[n_q])
-    pams = [model.pams[k // 3] for k in range(n_q)]
-    lengths = ca.vertcat(*[description.sections[k // 3].rest_length + q[k] for k in range(n_q)])
+    pams = [model.pams[k // PAMS_PER_SECTION] for k in range(n_q)]
+    lengths = ca.vertcat(*[description.sections[k // PAMS_PER_SECTION].rest_length + q[k]
+                           for k in range(n_q)])
     volumes = ca.vertcat(*[internal_volume(pams[k], lengths[k]) for k in range(n_q)])
     volume_rates = ca.jtimes(volumes, q, qd)
     outputs = ca.vertcat(lengths, volumes, volume_rates, model.pam_forces(q, gauge[:n_q]),
@@ -53,14 +55,16 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
     checks.append(("PAM internal volume must stay positive",
                    ca.Function("arm_volume_limit", [x, u, p], [ca.mmin(volumes)])))
 
+    def pam_of_section(k):
+        """'PAM j of section i' (1-based) of coordinate k."""
+        return f"PAM {k % PAMS_PER_SECTION + 1} of section {k // PAMS_PER_SECTION + 1}"
+
     def pam_variables(label, unit, description_text, start=0.0, display=None, **bounds):
-        return [Variable(f"{label}[{k + 1}]", unit,
-                         f"{description_text} of PAM {k % 3 + 1} of section {k // 3 + 1}",
+        return [Variable(f"{label}[{k + 1}]", unit, f"{description_text} of {pam_of_section(k)}",
                          start, display_unit=display, **bounds) for k in range(n_q)]
 
-    pressures = [P_ATM + DEFAULT_PRESSURES[k % 3] for k in range(n_q)]
-    inputs = [Variable(f"p[{k + 1}]", "Pa",
-                       f"absolute pressure in PAM {k % 3 + 1} of section {k // 3 + 1}",
+    pressures = [P_ATM + DEFAULT_PRESSURES[k % PAMS_PER_SECTION] for k in range(n_q)]
+    inputs = [Variable(f"p[{k + 1}]", "Pa", f"absolute pressure in {pam_of_section(k)}",
                        pressures[k], min=0.0, display_unit="kPa") for k in range(n_q)]
     inputs.append(Variable("payload_mass", "kg", "tip payload mass", description.payload_mass,
                            min=0.0, display_unit="g"))

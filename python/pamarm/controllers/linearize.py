@@ -18,6 +18,7 @@ import casadi as ca
 import control
 import numpy as np
 
+from ..arm.description import PAMS_PER_SECTION
 from ..arm.statics import StaticSolution, forward_statics, inverse_statics
 from ..errors import InputError, require_nonnegative
 from ..plant import ActuatedArm
@@ -26,7 +27,7 @@ from ..units import P_ATM
 
 def pam_labels(n_q: int) -> list:
     """'11', '12', ... '33': section index then PAM index, 1-based, one per coordinate."""
-    return [f"{k // 3 + 1}{k % 3 + 1}" for k in range(n_q)]
+    return [f"{k // PAMS_PER_SECTION + 1}{k % PAMS_PER_SECTION + 1}" for k in range(n_q)]
 
 
 class PayloadPlant:

@@ -35,7 +35,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..arm.description import default_arm
+from ..arm.description import PAMS_PER_SECTION, default_arm
 from ..arm.dynamics import ArmModel
 from ..plant import DEFAULT_SUPPLY_GAUGE
 from ..units import P_ATM
@@ -67,8 +67,8 @@ _EXAMPLE_COMMANDS = (1.0, 0.2, -0.5)
 def example_command(k: int) -> float:
     """Valve command of PAM k in the examples: (1, 0.2, -0.5) rotated by one per section,
     so that every section bends in another plane."""
-    section, pam = divmod(k, 3)
-    return _EXAMPLE_COMMANDS[(pam - section) % 3]
+    section, pam = divmod(k, PAMS_PER_SECTION)
+    return _EXAMPLE_COMMANDS[(pam - section) % PAMS_PER_SECTION]
 
 PAM_CLASSES = {"gaylord": "GaylordPAM", "force_balance": "ForceBalancePAM",
                "mooney_rivlin": "MooneyRivlinPAM"}
@@ -189,7 +189,7 @@ def dynamics_source(n_sections: int, terms: ca.Function | None = None) -> str:
     terms: the SX Function written, arm_terms(ArmModel(default_arm(n_sections))) unless
     given (the tests write other operation orders and other arms to check same_meaning).
     """
-    n_q = 3 * n_sections
+    n_q = PAMS_PER_SECTION * n_sections
     if terms is None:
         terms = arm_terms(ArmModel(default_arm(n_sections)))
     name = f"Generated{VARIANTS[n_sections]}Dynamics"
@@ -236,11 +236,11 @@ def arm_source(n_sections: int) -> str:
     for k in range(n_q):
         lines.append(f'  PAMArm.Interfaces.PneumaticPort port{k + 1} "Air inlet of PAM {k + 1}";')
     for k in range(n_q):
-        section = description.sections[k // 3]
-        values = pam_modifiers(arm.pams[k // 3])
+        section = description.sections[k // PAMS_PER_SECTION]
+        values = pam_modifiers(arm.pams[k // PAMS_PER_SECTION])
         modifiers = ", ".join(_modifier(key, values[key]) for key in PAM_PARAMETERS[pam_class])
         lines.append(f"  PAMArm.PAM.{pam_class} pam{k + 1}({modifiers}) "
-                     f'"PAM {k % 3 + 1} of section {k // 3 + 1}";')
+                     f'"PAM {k % PAMS_PER_SECTION + 1} of section {k // PAMS_PER_SECTION + 1}";')
         lines.append(f"  PAMArm.Sources.Fixed base{k + 1};")
         lines.append(f"  PAMArm.Sources.Position end{k + 1};")
         lines.append(f'  parameter Real h0_{k + 1}(unit="m") = {_literal(section.rest_length)} '
@@ -275,7 +275,7 @@ def arm_source(n_sections: int) -> str:
 
 def interface_source(n_sections: int) -> str:
     """Modelica source of the arm with the ode interface of ArmModel: gauge pressures in."""
-    n_q = 3 * n_sections
+    n_q = PAMS_PER_SECTION * n_sections
     stem = VARIANTS[n_sections]
     lines = ["within PAMArm.Components;",
              f'model {stem}Arm "{HEADER.format(n=n_sections)}"',
@@ -316,11 +316,12 @@ def valves_example_source(n_sections: int) -> str:
     lines += [f"  PAMArm.Pneumatics.RegulatedSupply supply(p_set={_literal(EXAMPLE_SUPPLY)});",
               f"  PAMArm.Arm.{arm_class} arm;"]
     for k in range(n_q):
-        values = pam_modifiers(arm.pams[k // 3])
+        values = pam_modifiers(arm.pams[k // PAMS_PER_SECTION])
         geometry = ", ".join(_modifier(key, values[key]) for key in _GEOMETRY)
         lines += [f"  PAMArm.Pneumatics.ProportionalValve valve{k + 1};",
                   f'  PAMArm.Pneumatics.Chamber chamber{k + 1}({geometry}) '
-                  f'"Gas in PAM {k % 3 + 1} of section {k // 3 + 1}";']
+                  f'"Gas in PAM {k % PAMS_PER_SECTION + 1} '
+                  f'of section {k // PAMS_PER_SECTION + 1}";']
     lines += ["equation", "  arm.payload = load;"]
     for k in range(n_q):
         i = k + 1

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 from scipy.interpolate import CubicSpline
 
+from ..arm.description import PAMS_PER_SECTION
 from ..arm.kinematics import bending_vector
 from ..arm.statics import P_MAX_GAUGE, inverse_statics, static_balance
 from ..errors import (InputError, NoSolutionError, require_bool, require_finite, require_integer,
@@ -219,8 +220,8 @@ class ReachProblem:
         q = SCALE_Q * z[self.layout.q]
         bending = []
         for i, section in enumerate(model.description.sections):
-            _, bx, by = bending_vector([q[3 * i + j] for j in range(3)], section.radius,
-                                       section.pam_angles)
+            pams = [q[PAMS_PER_SECTION * i + j] for j in range(PAMS_PER_SECTION)]
+            _, bx, by = bending_vector(pams, section.radius, section.pam_angles)
             bending += [bx, by]
         return ca.Function("pose", [z], [model.tip_position(q), model.tip_rotation(q)[:, 2],
                                          ca.vertcat(*bending)], ["z"], ["tip", "axis", "bending"])
@@ -391,7 +392,7 @@ class ReachProblem:
         lower_q, upper_q = (np.array(b, dtype=float) for b in static_balance(model).q_bounds)
         free = np.array([free_length(pam, P_MAX_GAUGE) - s.rest_length
                          for s, pam in zip(model.description.sections, model.pams)
-                         for _ in range(3)])
+                         for _ in range(PAMS_PER_SECTION)])
         n = self.n
         lower = [np.maximum(lower_q, free), np.full(n, -np.inf), np.full(n, P_ATM)]
         upper = [upper_q, np.full(n, np.inf), np.full(n, P_ATM + P_MAX_GAUGE)]

@@ -70,12 +70,13 @@ def make_plots(scenario: Scenario, frame, stem: Path) -> list:
 def _arm_columns(scenario, spec, frame, number):
     """The description of the plotted arm unit (its build, or the default arm of the recorded
     size for an arm from an FMU file) and its recorded q[1]..q[3N] columns."""
-    from ..arm.description import default_arm
+    from ..arm.description import PAMS_PER_SECTION, default_arm
 
     pattern = re.compile(re.escape(spec["unit"]) + r"\.q\[(\d+)\]$")
     found = sorted((int(m.group(1)), c) for c in frame.columns if (m := pattern.match(c)))
     columns = [c for _, c in found]
-    if not columns or len(columns) % 3 or [k for k, _ in found] != list(range(1, len(columns) + 1)):
+    if (not columns or len(columns) % PAMS_PER_SECTION
+            or [k for k, _ in found] != list(range(1, len(columns) + 1))):
         raise InputError(f"plots[{number}].unit", spec["unit"],
                          "an arm unit whose recorded q[1]..q[3N] are the PAM length changes "
                          "(add them to its observe list)")
@@ -83,7 +84,7 @@ def _arm_columns(scenario, spec, frame, number):
         description = arm_build(scenario, spec["unit"], f"plots[{number}].unit").description()
         if description.n_q == len(columns):
             return description, columns
-    return default_arm(len(columns) // 3), columns
+    return default_arm(len(columns) // PAMS_PER_SECTION), columns
 
 
 def _arm_poses(scenario, spec, frame, stem, number):

@@ -7,8 +7,10 @@ import sys
 
 from fmpy.validation import validate_fmu
 
+import pamarm.fmu.build as build
 from pamarm.cli import main
 from pamarm.fmu import build_fmu
+from pamarm.units import to_si
 
 
 def test_build_then_check_a_folder(tmp_path, capsys):
@@ -37,11 +39,41 @@ def test_second_build_is_served_from_the_cache():
     assert second == first and second.stat().st_mtime_ns == stamp
 
 
+def test_a_cache_hit_creates_no_component(monkeypatch):
+    """The cache key comes from the component's description: a hit neither creates the
+    component nor generates its code."""
+    first = build_fmu("pam_actuator", 2, model="force_balance")
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("create_component called on a cache hit")
+
+    monkeypatch.setattr(build, "create_component", refuse)
+    assert build_fmu("pam_actuator", 2, model="force_balance") == first
+
+
+def test_spellings_of_one_value_share_one_fmu():
+    """4.1 bar converts to 409999.99999999994 Pa, 0.41 MPa to 410000.0 Pa: one FMU."""
+    low, high = to_si("4.1bar", "pressure"), to_si("0.41MPa", "pressure")
+    assert low != high
+    assert build_fmu("regulated_supply", 2, pressure=low) == build_fmu("regulated_supply", 2,
+                                                                        pressure=high)
+
+
+def test_the_cache_key_covers_the_code_that_shapes_an_fmu():
+    """An edit of the builder, a component or a model module they import changes the key
+    (so the FMU rebuilds): the generator files hold them and the package data."""
+    names = {path.relative_to(build.PACKAGE).as_posix() for path in build.generator_files()}
+    assert {"fmu/build.py", "fmu/codegen.py", "fmu/model_description.py", "components/arm.py",
+            "components/pam_actuator.py", "components/pneumatics.py", "arm/dynamics.py",
+            "pam/models.py", "pneumatics/valve.py", "units.py", "data/pam_presets.toml",
+            "data/arm_default.toml"} <= names
+
+
 def test_concurrent_builds_share_one_result(tmp_path):
     """Two processes building the same FMU into an empty cache wait on the lock."""
     code = ("from pamarm.fmu import build_fmu; "
             "print(build_fmu('pam_actuator', 2, model='mooney_rivlin'))")
-    env = dict(os.environ, PAMARM_FMU_BUILD=str(tmp_path / "cache"))
+    env = dict(os.environ, PAMARM_CACHE=str(tmp_path / "cache"))
     workers = [subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True) for _ in range(2)]
     outputs = [w.communicate(timeout=300) for w in workers]

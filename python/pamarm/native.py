@@ -2,7 +2,8 @@
 library, cached by a hash of the text and the flags.
 
 The compiled parts outside the FMUs (the co-simulation loop, the optimizer's point derivatives)
-live in build/<part>/<name>_<hash>.so; PAMARM_BUILD moves the cache. Concurrent builders each
+live in the user's cache, <cache>/<part>/<name>_<hash>.so (pamarm.resources.cache_dir:
+$PAMARM_CACHE, else $XDG_CACHE_HOME/pamarm, else ~/.cache/pamarm). Concurrent builders each
 compile into a temporary file and rename it into place, so they never see a partial library.
 """
 
@@ -15,15 +16,13 @@ from pathlib import Path
 import casadi as ca
 
 from .errors import PamarmError
-
-BUILD_DIR = Path(os.environ.get("PAMARM_BUILD", Path(__file__).resolve().parents[2] / "build"))
-"""Root of the caches of compiled parts."""
+from .resources import cache_dir
 
 
 def shared_library(name: str, source: str, part: str, flags=("-O2",)) -> Path:
-    """Path of build/<part>/<name>_<hash>.so compiled from `source` (C text) with gcc and `flags`."""
+    """Path of <cache>/<part>/<name>_<hash>.so compiled from `source` (C text) with gcc and `flags`."""
     digest = hashlib.sha256("\0".join([source, *flags]).encode()).hexdigest()[:16]
-    directory = BUILD_DIR / part
+    directory = cache_dir(part)
     library = directory / f"{name}_{digest}.so"
     if library.is_file():
         return library

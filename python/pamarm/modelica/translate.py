@@ -22,10 +22,12 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
+from ..resources import modelica_library
 from . import compat
 
-LIBRARY_FOLDER = Path(__file__).resolve().parents[3] / "modelica"
-"""The folder holding the PAMArm package (modelica/PAMArm in the repository)."""
+LIBRARY_FOLDER = modelica_library()
+"""The folder holding the PAMArm package (modelica/PAMArm in the repository, installed as
+the package data pamarm.modelica_library)."""
 
 
 _PARSED = {}

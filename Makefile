@@ -29,7 +29,7 @@ lock:
 	$(PYTHON) -m venv .lock-venv
 	.lock-venv/bin/pip install -q --upgrade pip
 	.lock-venv/bin/pip install -q ".[test]"
-	.lock-venv/bin/pip freeze --all --exclude-editable | grep -v -e '^pamarm' -e '^setuptools==' > constraints.txt
+	.lock-venv/bin/pip freeze --all --exclude-editable | grep -v -e '^pamarm' > constraints.txt
 	rm -rf .lock-venv
 
 clean:

@@ -158,7 +158,7 @@ class ReachProblem:
     hessian: "static" (the residual's inertial curvature dropped), "coupled" (only its
     curvature in q alone and across q and qd dropped), "exact" (see
     pamarm.optimize.derivatives) or "limited-memory" (IPOPT's L-BFGS); compiled: the point
-    derivatives as C (gcc, cached under build/optimize) instead of CasADi's VM.
+    derivatives as C (gcc, cached in the user cache, pamarm.resources) instead of CasADi's VM.
     """
 
     def __init__(self, plant: ActuatedArm, intervals: int = 50, degree: int = 2, *,

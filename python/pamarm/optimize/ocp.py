@@ -503,7 +503,8 @@ class ReachProblem:
 
     def _continuation(self) -> "ReachProblem":
         """This NLP with the coupled Hessian, built on first use: it finishes a static cold
-        solve that crawls (docs/optimize.md: the "up" reach, 300 static iterations, then 64)."""
+        solve that crawls (docs/optimize.md: the "up" reach, 300 static iterations, then the
+        coupled ones)."""
         if self._coupled is None:
             self._coupled = ReachProblem(
                 self.plant, self.intervals, self.degree, controls=self.controls,

@@ -1,5 +1,7 @@
 /* Model-independent core: values by value reference, evaluation of the generated
- * functions, checks, directional derivatives, FMU state snapshots and serialization. */
+ * functions, checks, directional derivatives, FMU state snapshots and serialization, and
+ * the model's side of the seam to the embedded solver (a SolverModel of solver.h, whose
+ * functions evaluate the generated code for the solver). */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -37,6 +39,129 @@ void model_log_call(Instance *inst, const char *format, ...)
     va_end(args);
 }
 
+/* Evaluate a generated function of (x, u, p) at the states x, the inputs u and the
+ * instance's parameters. */
+static void evaluate(Instance *inst, ModelFunction function, const double *x, const double *u,
+                     double *result)
+{
+    inst->arg[0] = x;
+    inst->arg[1] = u;
+    inst->arg[2] = inst->p;
+    inst->res[0] = result;
+    function(inst->arg, inst->res, inst->iw, inst->w, 0);
+}
+
+/* Forward derivative [dx'; dy] = d[x'; y]/d[x; u] [dx; du] at the states x. */
+static void forward(Instance *inst, const double *x, const double *seed, double *sensitivity)
+{
+    const ModelInfo *info = inst->info;
+    inst->arg[0] = x;
+    inst->arg[1] = inst->u;
+    inst->arg[2] = inst->p;
+    inst->arg[3] = seed;
+    inst->arg[4] = seed + info->nx;
+    inst->res[0] = sensitivity;
+    inst->res[1] = sensitivity + info->nx;
+    info->fwd(inst->arg, inst->res, inst->iw, inst->w, 0);
+}
+
+/* model_update for the parts in `parts` (STALE_* bits) only: doStep checks its inputs and
+ * leaves x' to the solver, which needs it only when it starts a new history. */
+static Status update_parts(Instance *inst, int parts)
+{
+    const ModelInfo *info = inst->info;
+    const int stale = inst->dirty & parts;
+    if ((stale & STALE_CHECKS) && info->nc) {
+        evaluate(inst, info->chk, inst->x, inst->u, inst->c);
+        for (int i = 0; i < info->nc; i++)
+            if (!(inst->c[i] >= 0.0))
+                return model_error(inst, "%s: %s (check value %g at t=%g)", inst->instance_name,
+                                   info->check_messages[i], inst->c[i], inst->time);
+    }
+    inst->dirty &= ~(stale & STALE_CHECKS);
+    if ((stale & STALE_DERIVATIVES) && info->nx) {
+        evaluate(inst, info->ode, inst->x, inst->u, inst->xdot);
+        for (int i = 0; i < info->nx; i++)
+            if (!isfinite(inst->xdot[i]))
+                return model_error(inst, "%s: derivative of %s is not finite at t=%g",
+                                   inst->instance_name, info->x_names[i], inst->time);
+    }
+    inst->dirty &= ~(stale & STALE_DERIVATIVES);
+    if ((stale & STALE_OUTPUTS) && info->ny) {
+        evaluate(inst, info->out, inst->x, inst->u, inst->y);
+        for (int i = 0; i < info->ny; i++)
+            if (!isfinite(inst->y[i]))
+                return model_error(inst, "%s: output %s is not finite at t=%g",
+                                   inst->instance_name, info->y_names[i], inst->time);
+    }
+    inst->dirty &= ~(stale & STALE_OUTPUTS);
+    return STATUS_OK;
+}
+
+Status model_update(Instance *inst)
+{
+    return update_parts(inst, STALE_ALL);
+}
+
+/* ---- the model as the solver sees it (SolverModel of solver.h; context: the Instance) ---- */
+
+static void callback_derivatives(void *context, const double *x, const double *u, double *dx)
+{
+    Instance *inst = context;
+    evaluate(inst, inst->info->ode, x, u, dx);
+}
+
+static void callback_jacobian(void *context, const double *x, const double *u, double *J)
+{
+    Instance *inst = context;
+    evaluate(inst, inst->info->jac, x, u, J);
+}
+
+static void callback_residual(void *context, const double *x, const double *u, const double *a,
+                              double *r)
+{
+    Instance *inst = context;
+    inst->arg[3] = a;
+    evaluate(inst, inst->info->res, x, u, r);
+}
+
+static void callback_residual_jacobian(void *context, const double *x, const double *u,
+                                       const double *a, double *R)
+{
+    Instance *inst = context;
+    inst->arg[3] = a;
+    evaluate(inst, inst->info->rjac, x, u, R);
+}
+
+/* x' at the states and the held inputs, from the instance's cache when it is current. */
+static int callback_derivatives_at_start(void *context, double *dx)
+{
+    Instance *inst = context;
+    if (update_parts(inst, STALE_DERIVATIVES)) return -1;
+    memcpy(dx, inst->xdot, sizeof(double) * (size_t)inst->info->nx);
+    return 0;
+}
+
+static void callback_error(void *context, const char *message)
+{
+    Instance *inst = context;
+    model_error(inst, "%s: %s", inst->instance_name, message);
+}
+
+static Solver *new_solver(Instance *inst)
+{
+    const ModelInfo *info = inst->info;
+    const SolverModel model = {
+        .nx = info->nx, .nu = info->nu, .x_nominal = info->x_nominal,
+        .u_drives_x = info->u_drives_x, .affine = info->affine, .context = inst,
+        .derivatives = callback_derivatives, .jacobian = callback_jacobian,
+        .residual = info->res ? callback_residual : NULL,
+        .residual_jacobian = info->rjac ? callback_residual_jacobian : NULL,
+        .derivatives_at_start = callback_derivatives_at_start, .error = callback_error,
+        .alloc = inst->alloc, .dealloc = inst->dealloc};
+    return solver_new(&model);
+}
+
 Instance *model_instantiate(const char *instance_name, Interface interface,
                             void *(*alloc)(size_t, size_t), void (*dealloc)(void *),
                             LogFunction log, void *environment, void *logger, int logging_on)
@@ -56,7 +181,7 @@ Instance *model_instantiate(const char *instance_name, Interface interface,
     size_t n_values = (size_t)(2 * info->nx + info->nu + info->ny + info->np + info->nc);
     size_t n_jac = (size_t)(2 * info->nx + info->nu + info->ny);
     inst->name_copy = alloc(name_length, 1);
-    inst->x = alloc(n_values + n_jac + 2 * (size_t)info->nu + 1, sizeof(double));
+    inst->x = alloc(n_values + n_jac + (size_t)info->nu + 1, sizeof(double));
     inst->arg = alloc((size_t)info->sz_arg + 1, sizeof(double *));
     inst->res = alloc((size_t)info->sz_res + 1, sizeof(double *));
     inst->iw = alloc((size_t)info->sz_iw + 1, sizeof(int));
@@ -75,9 +200,7 @@ Instance *model_instantiate(const char *instance_name, Interface interface,
     inst->seed = inst->c + info->nc;
     inst->sens = inst->seed + info->nx + info->nu;
     inst->du = inst->sens + info->nx + info->ny;
-    inst->u_ramp = inst->du + info->nu;
-    inst->u_eval = inst->u;
-    inst->solver = solver_new(inst);
+    inst->solver = new_solver(inst);
     if (!inst->solver) {
         model_free(inst);
         return NULL;
@@ -90,7 +213,7 @@ void model_free(Instance *inst)
 {
     if (!inst) return;
     void (*dealloc)(void *) = inst->dealloc;
-    if (inst->solver) solver_free(inst, inst->solver);
+    if (inst->solver) solver_free(inst->solver);
     dealloc(inst->w);
     dealloc(inst->iw);
     dealloc(inst->res);
@@ -114,71 +237,6 @@ void model_reset(Instance *inst)
     inst->mode = MODE_INSTANTIATED;
     inst->dirty = STALE_ALL;
     solver_restart(inst->solver);
-}
-
-void model_evaluate(Instance *inst, ModelFunction function, const double *x, double *result)
-{
-    inst->arg[0] = x;
-    inst->arg[1] = inst->u_eval;
-    inst->arg[2] = inst->p;
-    inst->res[0] = result;
-    function(inst->arg, inst->res, inst->iw, inst->w, 0);
-}
-
-void model_evaluate_at(Instance *inst, ModelFunction function, const double *x, const double *a,
-                       double *result)
-{
-    inst->arg[3] = a;
-    model_evaluate(inst, function, x, result);
-}
-
-void model_forward(Instance *inst, const double *x, const double *seed, double *sensitivity)
-{
-    const ModelInfo *info = inst->info;
-    inst->arg[0] = x;
-    inst->arg[1] = inst->u_eval;
-    inst->arg[2] = inst->p;
-    inst->arg[3] = seed;
-    inst->arg[4] = seed + info->nx;
-    inst->res[0] = sensitivity;
-    inst->res[1] = sensitivity + info->nx;
-    info->fwd(inst->arg, inst->res, inst->iw, inst->w, 0);
-}
-
-Status model_update_parts(Instance *inst, int parts)
-{
-    const ModelInfo *info = inst->info;
-    const int stale = inst->dirty & parts;
-    if ((stale & STALE_CHECKS) && info->nc) {
-        model_evaluate(inst, info->chk, inst->x, inst->c);
-        for (int i = 0; i < info->nc; i++)
-            if (!(inst->c[i] >= 0.0))
-                return model_error(inst, "%s: %s (check value %g at t=%g)", inst->instance_name,
-                                   info->check_messages[i], inst->c[i], inst->time);
-    }
-    inst->dirty &= ~(stale & STALE_CHECKS);
-    if ((stale & STALE_DERIVATIVES) && info->nx) {
-        model_evaluate(inst, info->ode, inst->x, inst->xdot);
-        for (int i = 0; i < info->nx; i++)
-            if (!isfinite(inst->xdot[i]))
-                return model_error(inst, "%s: derivative of %s is not finite at t=%g",
-                                   inst->instance_name, info->x_names[i], inst->time);
-    }
-    inst->dirty &= ~(stale & STALE_DERIVATIVES);
-    if ((stale & STALE_OUTPUTS) && info->ny) {
-        model_evaluate(inst, info->out, inst->x, inst->y);
-        for (int i = 0; i < info->ny; i++)
-            if (!isfinite(inst->y[i]))
-                return model_error(inst, "%s: output %s is not finite at t=%g",
-                                   inst->instance_name, info->y_names[i], inst->time);
-    }
-    inst->dirty &= ~(stale & STALE_OUTPUTS);
-    return STATUS_OK;
-}
-
-Status model_update(Instance *inst)
-{
-    return model_update_parts(inst, STALE_ALL);
 }
 
 static Status check_range(Instance *inst, const char *name, double value, double min, double max)
@@ -247,12 +305,6 @@ Status model_set_input_derivative(Instance *inst, unsigned vr, int order, double
     return STATUS_OK;
 }
 
-void model_inputs_at(const Instance *inst, double t, double *u_t)
-{
-    const double elapsed = t - inst->time;
-    for (int i = 0; i < inst->info->nu; i++) u_t[i] = inst->u[i] + inst->du[i] * elapsed;
-}
-
 Status model_get_float64(Instance *inst, unsigned vr, double *value)
 {
     const ModelInfo *info = inst->info;
@@ -263,7 +315,7 @@ Status model_get_float64(Instance *inst, unsigned vr, double *value)
         if (status) return status;
     }
     if (vr >= VR_Y(info) && vr < VR_P(info)) {   /* outputs need no x' (the arm's costs 2 us) */
-        Status status = model_update_parts(inst, STALE_CHECKS | STALE_OUTPUTS);
+        Status status = update_parts(inst, STALE_CHECKS | STALE_OUTPUTS);
         if (status) return status;
     }
     if (vr == VR_TIME) *value = inst->time;
@@ -368,7 +420,7 @@ Status model_directional_derivative(Instance *inst, const unsigned *unknowns, si
     const ModelInfo *info = inst->info;
     memset(inst->seed, 0, sizeof(double) * (size_t)(info->nx + info->nu));
     for (size_t j = 0; j < n_known; j++) inst->seed[known_column(info, knowns[j])] += seed[j];
-    model_forward(inst, inst->x, inst->seed, inst->sens);
+    forward(inst, inst->x, inst->seed, inst->sens);
     for (size_t i = 0; i < n_unknown; i++) sensitivity[i] = inst->sens[unknown_row(info, unknowns[i])];
     return STATUS_OK;
 }
@@ -383,7 +435,7 @@ Status model_adjoint_derivative(Instance *inst, const unsigned *unknowns, size_t
     for (size_t j = 0; j < n_known; j++) {
         memset(inst->seed, 0, sizeof(double) * (size_t)(info->nx + info->nu));
         inst->seed[known_column(info, knowns[j])] = 1.0;
-        model_forward(inst, inst->x, inst->seed, inst->sens);
+        forward(inst, inst->x, inst->seed, inst->sens);
         double sum = 0.0;
         for (size_t i = 0; i < n_unknown; i++) sum += inst->sens[unknown_row(info, unknowns[i])] * seed[i];
         sensitivity[j] = sum;
@@ -403,14 +455,16 @@ Status model_do_step(Instance *inst, double t, double h)
     if (inst->stop_time_defined && t + h > inst->stop_time + 1e3 * eps)
         return model_error(inst, "%s: step to %g goes past the stop time %g",
                            inst->instance_name, t + h, inst->stop_time);
-    Status status = model_update_parts(inst, STALE_CHECKS);
+    Status status = update_parts(inst, STALE_CHECKS);
     if (status) return status;
-    status = solver_integrate(inst, t + h);
-    if (status) return status;
-    model_inputs_at(inst, t + h, inst->u);   /* the inputs continue their ramps */
+    if (solver_integrate(inst->solver, inst->time, t + h, inst->tolerance, inst->x, inst->u,
+                         inst->du))
+        return STATUS_ERROR;
+    const double elapsed = t + h - inst->time;   /* the inputs continue their ramps */
+    for (int i = 0; i < inst->info->nu; i++) inst->u[i] += inst->du[i] * elapsed;
     inst->time = t + h;
     inst->dirty = STALE_ALL;
-    return model_update_parts(inst, STALE_CHECKS | STALE_OUTPUTS);
+    return update_parts(inst, STALE_CHECKS | STALE_OUTPUTS);
 }
 
 Snapshot *model_snapshot_new(Instance *inst)
@@ -418,7 +472,7 @@ Snapshot *model_snapshot_new(Instance *inst)
     Snapshot *s = inst->alloc(1, sizeof(Snapshot));
     if (!s) return NULL;
     s->values = inst->alloc((size_t)(inst->info->nx + 2 * inst->info->nu + inst->info->np) +
-                            solver_state_size(inst) + 1, sizeof(double));
+                            solver_state_size(inst->solver) + 1, sizeof(double));
     if (!s->values) {
         inst->dealloc(s);
         return NULL;
@@ -441,7 +495,7 @@ void model_snapshot_take(Instance *inst, Snapshot *s)
     s->stop_time = inst->stop_time;
     s->stop_time_defined = inst->stop_time_defined;
     s->tolerance = inst->tolerance;
-    solver_save(inst, inst->solver, s->solver);
+    solver_save(inst->solver, s->solver);
     s->mode = (int)inst->mode;
     memcpy(s->values, inst->x, sizeof(double) * (size_t)info->nx);
     memcpy(s->values + info->nx, inst->u, sizeof(double) * (size_t)info->nu);
@@ -456,7 +510,7 @@ void model_snapshot_restore(Instance *inst, const Snapshot *s)
     inst->stop_time = s->stop_time;
     inst->stop_time_defined = s->stop_time_defined;
     inst->tolerance = s->tolerance;
-    solver_load(inst, inst->solver, s->solver);
+    solver_load(inst->solver, s->solver);
     inst->mode = (Mode)s->mode;
     memcpy(inst->x, s->values, sizeof(double) * (size_t)info->nx);
     memcpy(inst->u, s->values + info->nx, sizeof(double) * (size_t)info->nu);
@@ -474,7 +528,7 @@ void model_snapshot_restore(Instance *inst, const Snapshot *s)
 static size_t snapshot_doubles(const Instance *inst)
 {
     const ModelInfo *info = inst->info;
-    return (size_t)(info->nx + 2 * info->nu + info->np) + solver_state_size(inst);
+    return (size_t)(info->nx + 2 * info->nu + info->np) + solver_state_size(inst->solver);
 }
 
 size_t model_snapshot_size(const Instance *inst)

@@ -6,11 +6,16 @@
  *
  * Value references: 0 time, then states x, derivatives x', inputs u, outputs y,
  * parameters p and last the co-simulation tolerance, each block contiguous.
+ *
+ * doStep integrates with the embedded solver of solver.h, which sees the model only through
+ * the functions model.c hands it: the dependency goes from the model to the solver.
  */
 #ifndef PAMARM_MODEL_H
 #define PAMARM_MODEL_H
 
 #include <stddef.h>
+
+#include "solver.h"
 
 typedef enum { STATUS_OK = 0, STATUS_WARNING = 1, STATUS_DISCARD = 2, STATUS_ERROR = 3,
                STATUS_FATAL = 4 } Status;
@@ -85,15 +90,13 @@ struct Instance {
     int stop_time_defined;
     double *x, *u, *p, *xdot, *y, *c;
     double *du;                   /* input derivatives du/dt at the communication point (CS) */
-    double *u_ramp;               /* u + du (t - time) at a time t inside a step */
-    const double *u_eval;         /* the inputs the generated functions see: u or u_ramp */
     double *seed, *sens;          /* [dx; du] and [dx'; dy] of a forward derivative */
     int dirty;                    /* STALE_* bits: what must be recomputed */
     const double **arg;
     double **res;
     int *iw;
     double *w;
-    void *solver;
+    Solver *solver;               /* the embedded co-simulation solver (solver.h) */
     void *(*alloc)(size_t count, size_t size);
     void (*dealloc)(void *pointer);
 };
@@ -116,22 +119,9 @@ Status model_get_float64(Instance *inst, unsigned vr, double *value);
 /* Input derivatives (FMI 2 fmi2SetRealInputDerivatives, order 1): u(t) = u + du (t - time)
  * during the next doSteps, until set again. */
 Status model_set_input_derivative(Instance *inst, unsigned vr, int order, double value);
-/* The inputs at time t, u + du (t - time), into u_t (which may be inst->u). */
-void model_inputs_at(const Instance *inst, double t, double *u_t);
-/* Evaluate a generated function at the states x and the instance's inputs (u_eval) and
- * parameters. */
-void model_evaluate(Instance *inst, ModelFunction function, const double *x, double *result);
-/* A function of (x, u, p, a) (res, rjac) at the states x and the accelerations a. */
-void model_evaluate_at(Instance *inst, ModelFunction function, const double *x, const double *a,
-                       double *result);
-/* Forward derivative [dx'; dy] = d[x'; y]/d[x; u] [dx; du] at the states x. */
-void model_forward(Instance *inst, const double *x, const double *seed, double *sensitivity);
 /* Recompute x', y and the checks when inputs or states changed; error if a check fails
  * or a value is not finite. */
 Status model_update(Instance *inst);
-/* The same for the parts in `parts` (STALE_* bits) only: doStep checks its inputs and
- * leaves x' to the solver, which needs it only when it starts a new history. */
-Status model_update_parts(Instance *inst, int parts);
 Status model_set_states(Instance *inst, const double *x, size_t n);
 Status model_get_states(Instance *inst, double *x, size_t n);
 Status model_get_derivatives(Instance *inst, double *dx, size_t n);
@@ -157,16 +147,6 @@ void model_snapshot_free(Instance *inst, Snapshot *s);
 size_t model_snapshot_size(const Instance *inst);
 void model_snapshot_serialize(const Instance *inst, const Snapshot *s, unsigned char *bytes);
 Status model_snapshot_deserialize(Instance *inst, const unsigned char *bytes, size_t size, Snapshot *s);
-
-/* Embedded solver (solver.c). */
-void *solver_new(Instance *inst);
-void solver_free(Instance *inst, void *solver);
-void solver_restart(void *solver);
-/* The solver's state (step size, Jacobian) as doubles, for FMU state snapshots. */
-size_t solver_state_size(const Instance *inst);
-void solver_save(const Instance *inst, const void *solver, double *state);
-void solver_load(const Instance *inst, void *solver, const double *state);
-Status solver_integrate(Instance *inst, double t_end);
 
 /* Value-reference layout. */
 #define VR_TIME 0u

@@ -327,3 +327,49 @@ int loop_run(Loop *loop, long first, long last, long *done) {
     *done = last;
     return 0;
 }
+
+/* The layout of the structures loop.py mirrors with ctypes (Unit, Failure, Loop): every
+ * field's offset and size, and each structure's size (field NULL). The test
+ * tests/test_cosim_loop_layout.py compares the mirrors with it field by field, so a field
+ * changed on one side only fails there, not as a corrupted run. */
+#define FIELD(type, name) {#type, #name, offsetof(type, name), sizeof(((type *)0)->name)}
+#define STRUCTURE(type) {#type, NULL, 0, sizeof(type)}
+
+static const struct {
+    const char *structure;
+    const char *field;
+    size_t offset;
+    size_t size;
+} LAYOUT[] = {
+    STRUCTURE(Unit),
+    FIELD(Unit, kind), FIELD(Unit, step_multiple), FIELD(Unit, n_inputs), FIELD(Unit, u),
+    FIELD(Unit, n_connected), FIELD(Unit, positions), FIELD(Unit, sources), FIELD(Unit, scale),
+    FIELD(Unit, offset), FIELD(Unit, converts), FIELD(Unit, n_outputs), FIELD(Unit, y),
+    FIELD(Unit, component), FIELD(Unit, set_real), FIELD(Unit, get_real), FIELD(Unit, do_step),
+    FIELD(Unit, vr_in), FIELD(Unit, vr_out), FIELD(Unit, n_times), FIELD(Unit, times),
+    FIELD(Unit, values), FIELD(Unit, hold), FIELD(Unit, weights), FIELD(Unit, function),
+    FIELD(Unit, arg), FIELD(Unit, res), FIELD(Unit, iw), FIELD(Unit, w),
+    FIELD(Unit, set_derivatives), FIELD(Unit, smooth), FIELD(Unit, orders), FIELD(Unit, u_at),
+    FIELD(Unit, u_before), FIELD(Unit, du), FIELD(Unit, t_at), FIELD(Unit, t_before),
+    FIELD(Unit, pushes),
+    STRUCTURE(Failure),
+    FIELD(Failure, unit), FIELD(Failure, call), FIELD(Failure, status), FIELD(Failure, time),
+    STRUCTURE(Loop),
+    FIELD(Loop, n_units), FIELD(Loop, units), FIELD(Loop, n_order), FIELD(Loop, order),
+    FIELD(Loop, n_feedthrough), FIELD(Loop, feedthrough_order), FIELD(Loop, jacobi),
+    FIELD(Loop, multirate), FIELD(Loop, start_time), FIELD(Loop, step_size), FIELD(Loop, signals),
+    FIELD(Loop, fresh), FIELD(Loop, python), FIELD(Loop, n_selected), FIELD(Loop, selected),
+    FIELD(Loop, rows), FIELD(Loop, capacity), FIELD(Loop, count), FIELD(Loop, every),
+    FIELD(Loop, n_steps), FIELD(Loop, failure),
+};
+
+/* Entry i of LAYOUT into the four outputs; returns 0 past the last entry, else 1. */
+__attribute__((visibility("default")))
+int loop_layout(int i, const char **structure, const char **field, size_t *offset, size_t *size) {
+    if (i < 0 || (size_t)i >= sizeof LAYOUT / sizeof LAYOUT[0]) return 0;
+    *structure = LAYOUT[i].structure;
+    *field = LAYOUT[i].field;
+    *offset = LAYOUT[i].offset;
+    *size = LAYOUT[i].size;
+    return 1;
+}

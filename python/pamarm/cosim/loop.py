@@ -28,6 +28,9 @@ _long_p = ctypes.POINTER(ctypes.c_long)
 _int_p = ctypes.POINTER(ctypes.c_int)
 _uint_p = ctypes.POINTER(ctypes.c_uint)
 
+# Mirrors of loop.c's Unit, Failure and Loop: tests/test_cosim_loop_layout.py checks every
+# field's offset and size, and each structure's size, against loop.c's loop_layout.
+
 
 class _Unit(ctypes.Structure):
     _fields_ = [("kind", ctypes.c_int), ("step_multiple", ctypes.c_int),

@@ -51,7 +51,7 @@ def test_arm_cosimulation_matches_the_reference(arm, version):
 
 
 def test_arm_cosimulation_error_follows_the_solver_tolerance(arm):
-    """The embedded solver's steps and orders follow solver_tolerance (fmu/src/solver.c):
+    """The embedded solver's steps and orders follow solver_tolerance (fmu/src/solver_ndf.c):
     at every tolerance the global error over 2 s stays within a few tens of it and shrinks
     with it."""
     component = arm["component"]
@@ -206,7 +206,7 @@ def _piecewise_reference(component, pressures, steps):
 @pytest.mark.parametrize("changes", ["once", "every step"])
 def test_cosimulation_with_changing_pressures_matches_the_reference(arm, changes):
     """After an input change the solver takes that communication step with the one-step
-    extrapolation and restarts its multistep history (fmu/src/solver.c): both paths and the
+    extrapolation and restarts its multistep history (fmu/src/solver_extrapolation.c, solver.c): both paths and the
     switch between them must keep the 1e-6 agreement."""
     component = arm["component"]
     _, u0, _ = component.start_vectors()

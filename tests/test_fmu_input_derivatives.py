@@ -66,7 +66,7 @@ def test_arm_with_ramped_pressures_matches_the_reference():
 def test_arm_at_its_default_tolerance_follows_ramped_pressures():
     """1 ms steps of pressures swinging by 1 bar (the co-simulation's case): at the arm's
     default solver_tolerance the NDF keeps its history across the small changes at the
-    communication points (solver.c, SMALL_MECHANICAL_CHANGE, the kink moved into the
+    communication points (solver_change.c, SMALL_MECHANICAL_CHANGE, the kink moved into the
     history to second order); the error stays at the NDF's level, a few tolerances."""
     component = create_component("arm")
     _, u0, _ = component.start_vectors()
@@ -82,7 +82,7 @@ def test_arm_at_its_default_tolerance_follows_ramped_pressures():
 @pytest.mark.parametrize("name", ["pam_chamber", "proportional_valve"])
 def test_pneumatics_with_smooth_ramped_inputs_match_the_reference(name):
     """Smooth inputs at 1 ms steps (the co-simulation of issue 6): the jumps at the
-    communication points are small, so the multistep history carries over (solver.c,
+    communication points are small, so the multistep history carries over (solver_change.c,
     small_change); at solver_tolerance 1e-10 within the 1e-6 of test_fmu_components."""
     component = create_component(name)
     _, u0, _ = component.start_vectors()

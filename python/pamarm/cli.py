@@ -2,7 +2,8 @@
 
 Each group lives beside the code it drives (pamarm/<part>/cli.py) and exposes
 register(subparsers); this module only assembles them and turns PamarmError into a
-one-line message with exit status 2.
+one-line message with exit status 2, Ctrl-C into "pamarm: interrupted" with status 130 and
+a closed pipe into a quiet end (see main).
 
 Building the parser imports no numpy, pandas, matplotlib, CasADi, SciPy, fmpy or dask, so
 that `pamarm --help` answers at once: the group modules import their machinery inside the
@@ -13,6 +14,7 @@ tests/test_cli_front_door.py checks it for every --help.
 import argparse
 import importlib
 import json
+import os
 import sys
 
 from .errors import PamarmError
@@ -32,6 +34,7 @@ def emit(result, as_json: bool, text: str | None = None) -> None:
 def build_parser() -> argparse.ArgumentParser:
     """The `pamarm` parser with every command group of COMMAND_GROUPS that is installed."""
     parser = argparse.ArgumentParser(prog="pamarm", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_package_version()}")
     subparsers = parser.add_subparsers(dest="group", required=True)
     for name in COMMAND_GROUPS:
         try:
@@ -44,17 +47,58 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+_progress: str | None = None
+"""What the running command has finished and where, for the line printed on Ctrl-C."""
+
+
+def note_progress(text: str | None) -> None:
+    """Record what the running command has finished and where it is (e.g. '3/6 points in out/').
+
+    A long command calls this as it goes; if Ctrl-C stops it, `main` prints the last note
+    after "pamarm: interrupted" so that the user knows what is on disk. None clears it.
+    """
+    global _progress
+    _progress = text
+
+
+def _package_version() -> str:
+    """The installed pamarm's version (importlib.metadata), or 'unknown' in a bare checkout."""
+    from importlib.metadata import PackageNotFoundError, version
+
     try:
-        return int(args.run(args) or 0)
+        return version("pamarm")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def main(argv=None) -> int:
+    """Run one pamarm command and return its exit status.
+
+    Bad input (PamarmError, a missing file) prints one line and returns 2. Ctrl-C prints
+    "pamarm: interrupted" and the command's last note_progress, and returns 130 (128 + SIGINT,
+    as shells report it). A closed pipe (`pamarm ... | head`) ends quietly with 141
+    (128 + SIGPIPE): stdout is pointed at devnull so that the interpreter's final flush does
+    not fail again (the Python documentation's recipe for SIGPIPE).
+    """
+    note_progress(None)
+    try:
+        args = build_parser().parse_args(argv)
+        status = int(args.run(args) or 0)
+        sys.stdout.flush()
+        return status
     except PamarmError as error:
         print(f"pamarm: error: {error}", file=sys.stderr)
         return 2
     except FileNotFoundError as error:
         print(f"pamarm: error: file not found: {error.filename}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("pamarm: interrupted" + (f" ({_progress})" if _progress else ""), file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

@@ -38,6 +38,11 @@ FITTABLE_MODELS = ("force_balance", "mooney_rivlin")
 INTERMEDIATE_FRACTIONS = (0.25, 0.50, 0.75)
 """Fractions of the measured free contraction where Delta_IC is evaluated (Seed Eq. 2.20)."""
 
+INTERRUPTED_STATUSES = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
+"""IPOPT statuses of a solve stopped from outside: CasADi catches Ctrl-C inside IPOPT (its
+KeyboardInterruptException) and returns one of these, so the fit raises KeyboardInterrupt
+again instead of going on with a half-solved problem."""
+
 _SQRT_FLOOR = 1e-12
 """Added under the square roots of Delta (relative to max force^2) so IPOPT never sees sqrt(0)."""
 
@@ -419,6 +424,8 @@ def _polish(problem: _Problem, solver, low, high, z0, c0, powers):
     x0 = np.concatenate([np.asarray(z0) / problem.z_scale, np.asarray(c0) / problem.c_scale])
     solution = solver(x0=np.clip(x0, lbx, ubx), lbx=lbx, ubx=ubx)
     status = solver.stats()["return_status"]
+    if status in INTERRUPTED_STATUSES:
+        raise KeyboardInterrupt
     x = np.asarray(solution["x"]).ravel()
     z, c = x[:n_z] * problem.z_scale, np.maximum(x[n_z:], 0.0) * problem.c_scale
     return z, c, status

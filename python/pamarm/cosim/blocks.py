@@ -4,13 +4,15 @@ Sources (Constant, Step, Ramp, Table and its CSV / DataFrame forms) have no inpu
 Controllers (Pid, StateFeedback) read measurements and write commands; their direct
 feedthrough is declared so the master can order them and detect algebraic loops.
 FunctionBlock wraps a stateless CasADi law y = f(u), run by the compiled loop in C.
+pandas is imported where a table is read, so that a run reaches its first step without it.
 """
+
+from __future__ import annotations
 
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
-import pandas as pd
 
 from ..errors import InputError, require_finite
 from .element import Element
@@ -91,7 +93,7 @@ class Table(Element):
         self.times, self.values, self.interpolation = times, values, interpolation
 
     @classmethod
-    def from_dataframe(cls, name: str, frame: pd.DataFrame, columns=None, time_column="time",
+    def from_dataframe(cls, name: str, frame: "pandas.DataFrame", columns=None, time_column="time",
                        units=None, interpolation="hold"):
         """Play back columns of a trajectory (e.g. from the optimizer) against its time column."""
         if time_column not in frame.columns:
@@ -112,6 +114,8 @@ class Table(Element):
         path = Path(path)
         if not path.is_file():
             raise InputError(f"{name}.file", str(path), "an existing CSV file")
+        import pandas as pd
+
         frame = pd.read_csv(path, comment="#")
         return cls.from_dataframe(name, frame, columns, time_column, units, interpolation)
 

@@ -3,14 +3,16 @@
 df.attrs holds 'units' ({column: unit}), 'complete' (False when the run stopped early),
 'error' (the message that stopped it) and 'stats' (wall time, steps, real-time factor).
 CSV files carry the same metadata as leading '# key=value' lines; read_results restores it.
+pandas is imported when a frame is made, not when the master is set up.
 """
+
+from __future__ import annotations
 
 import fnmatch
 import json
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from ..errors import InputError
 
@@ -58,6 +60,8 @@ class Recorder:
 
     def frame(self, stats=None) -> pd.DataFrame:
         """The recorded rows as a DataFrame with units, completeness and stats in attrs."""
+        import pandas as pd
+
         frame = pd.DataFrame(self.rows[:self.count], columns=["time"] + self.names)
         frame.attrs["units"] = {"time": "s", **self.units}
         frame.attrs["complete"] = self.complete
@@ -89,6 +93,8 @@ def write_results(frame: pd.DataFrame, path_stem, formats=("csv", "parquet")) ->
 
 def read_results(path) -> pd.DataFrame:
     """Read a result file written by write_results, restoring units and completeness."""
+    import pandas as pd
+
     path = Path(path)
     if path.suffix == ".parquet":
         return pd.read_parquet(path)
@@ -106,6 +112,8 @@ def read_results(path) -> pd.DataFrame:
 
 def summary(frame: pd.DataFrame) -> pd.DataFrame:
     """One row per signal: unit, initial, final, minimum, maximum."""
+    import pandas as pd
+
     units = frame.attrs.get("units", {})
     columns = [c for c in frame.columns if c != "time"]
     data = frame[columns]

@@ -1,10 +1,10 @@
 """The CasADi plant of a scenario: the actuated arm built from the scenario's own arm
 component and supply, so that the optimizer, the model-based blocks and the FMUs of one
-scenario (with its variants and overrides) are the same plant."""
+scenario (with its variants and overrides) are the same plant. The models are imported
+when a plant is asked for: a scenario that needs none starts stepping without them."""
 
-from ..arm.build import ArmBuild
-from ..components.pneumatics import DEFAULT_SUPPLY_PRESSURE
-from ..plant import ActuatedArm
+from __future__ import annotations
+
 from ..units import to_si
 from .spec import Scenario, ScenarioError
 
@@ -22,7 +22,7 @@ def _build_keywords(scenario: Scenario, component) -> dict:
             for key, value in component.build.items()}
 
 
-def arm_build(scenario: Scenario, unit: str | None = None, field: str = "arm") -> ArmBuild:
+def arm_build(scenario: Scenario, unit: str | None = None, field: str = "arm") -> "ArmBuild":
     """The ArmBuild of the scenario's arm component `unit` (default: its only arm
     component); `field` is the key named when there is none or the choice is ambiguous."""
     arms = _registry_units(scenario, ARM_COMPONENTS)
@@ -31,6 +31,8 @@ def arm_build(scenario: Scenario, unit: str | None = None, field: str = "arm") -
         names = [c.name for c in arms]
         raise ScenarioError(scenario.path, field, unit,
                             f"the name of one arm component of the scenario ({names or 'none'})")
+    from ..arm.build import ArmBuild
+
     component = chosen[0]
     keywords = _build_keywords(scenario, component)
     if component.component == "arm_section":
@@ -49,14 +51,18 @@ def supply_pressure(scenario: Scenario, unit: str | None = None, field: str = "s
         raise ScenarioError(scenario.path, field, unit,
                             f"the name of one regulated supply of the scenario "
                             f"({[c.name for c in supplies] or 'none'})")
+    from ..components.pneumatics import DEFAULT_SUPPLY_PRESSURE
+
     keywords = _build_keywords(scenario, chosen[0])
     return float(keywords.get("pressure", DEFAULT_SUPPLY_PRESSURE))
 
 
 def scenario_plant(scenario: Scenario, arm: str | None = None, supply: str | None = None,
-                   field: str = "plant") -> ActuatedArm:
+                   field: str = "plant") -> "ActuatedArm":
     """ActuatedArm.from_build of the scenario's arm component, fed at its regulated supply's
     pressure (the plant's default supply when the scenario has none)."""
+    from ..plant import ActuatedArm
+
     build = arm_build(scenario, arm, f"{field}.arm")
     pressure = supply_pressure(scenario, supply, f"{field}.supply")
     options = {} if pressure is None else {"supply_pressure": pressure}

@@ -215,3 +215,49 @@ values = ["300kPa"]
     assert main(["sweep", str(path), "--serial", "--json"]) == 2
     message = capsys.readouterr().err
     assert "sweep.'components.nosuch.build.pressure'" in message and "\n" not in message.strip()
+
+
+def test_rerun_after_the_scenario_file_changed_recomputes(tmp_path, capsys):
+    from pathlib import Path
+
+    scenario = tmp_path / "valve_step.toml"
+    scenario.write_text((Path(__file__).parent.parent / "scenarios" / "valve_step.toml").read_text())
+    path = tmp_path / "stale.toml"
+    path.write_text(f"""
+[sweep]
+name = "stale"
+task = "cosim"
+output = "{tmp_path / 'stale.parquet'}"
+[base]
+scenario = "{scenario}"
+stop_time = "0.3s"
+[[grid]]
+name = "set.components.supply.build.pressure"
+values = ["308.325kPa", "653.325kPa"]
+""")
+
+    def sweep():
+        assert main(["sweep", str(path), "--serial"]) == 0
+        out = capsys.readouterr().out
+        final = pd.read_parquet(tmp_path / "stale.parquet")["final.chamber.p_gauge"]
+        return out, sorted(final)
+
+    out, first = sweep()
+    assert "(0 reused, 2 computed)" in out and first == pytest.approx([207e3, 552e3], rel=1e-3)
+    out, again = sweep()
+    assert "(2 reused, 0 computed)" in out and again == first
+    scenario.write_text(scenario.read_text().replace(
+        "values = [0.0, 0.0, 1.0, 1.0, -1.0, -1.0]", "values = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]"))
+    out, closed = sweep()
+    assert "(0 reused, 2 computed)" in out and closed == pytest.approx([0.0, 0.0], abs=1.0)
+
+
+def test_rerun_with_another_package_version_recomputes(tmp_path, monkeypatch):
+    from pamarm.sweep import runner
+
+    spec = load_sweep(write_sweep(tmp_path, name="version", num=2))
+    assert run_serial(spec).attrs["computed"] == 6
+    assert run_serial(spec).attrs["reused"] == 6
+    monkeypatch.setattr(runner, "package_fingerprint", lambda: "another version")
+    frame = run_serial(spec)
+    assert frame.attrs["reused"] == 0 and frame.attrs["computed"] == 6

@@ -27,11 +27,13 @@ def _run(args) -> int:
     summary = {
         "sweep": spec.name, "task": spec.task, "points": len(frame),
         "ok": int((frame["status"] == "ok").sum()), "failed": len(failed),
+        "reused": frame.attrs["reused"], "computed": frame.attrs["computed"],
         "failures": [{**{c[3:]: row[c] for c in inputs}, "error": row["error"]}
                      for _, row in failed.iterrows()],
         "output": str(spec.output), "plots": [str(p) for p in pictures],
     }
-    lines = [f"sweep {spec.name} ({spec.task}): {summary['ok']}/{len(frame)} points ok, "
+    lines = [f"sweep {spec.name} ({spec.task}): {summary['ok']}/{len(frame)} points ok "
+             f"({summary['reused']} reused, {summary['computed']} computed), "
              f"written to {spec.output}"]
     lines += [f"  plot: {p}" for p in pictures]
     lines += [f"  failed: {f}" for f in summary["failures"]]

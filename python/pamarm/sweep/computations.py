@@ -77,6 +77,19 @@ def _scenario_for(scenario: str, settings: dict):
     return base.override(overrides, "sweep") if overrides else base
 
 
+def plan_cosim(scenario: str, stop_time: float | None = None, **settings):
+    """Check a cosim point on the client (the scenario loads with its set.<key> overrides)
+    and list what it reads: the scenario file, its FMU files and its CSV files."""
+    from ..scenarios.spec import OPTIMAL_PLAYBACK
+    from .tasks import PointPlan
+
+    variant = _scenario_for(scenario, settings)
+    fmus = [Path(c.fmu) for c in variant.components if c.fmu]
+    tables = [Path(block.options[key]) for block in variant.blocks for key in ("file", "plan")
+              if block.options.get(key, OPTIMAL_PLAYBACK) != OPTIMAL_PLAYBACK]
+    return PointPlan(reads=tuple(p.resolve() for p in [variant.path, *fmus, *tables]))
+
+
 def _fmu_key(component) -> str:
     """Identity of a registry component's FMU: name, FMI version and build keywords."""
     text = json.dumps([component.component, component.fmi_version, component.build],

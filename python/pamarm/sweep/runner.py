@@ -3,9 +3,15 @@
 Each point is an independent, deterministic task. Finished points are kept one file per
 point beside the output (`<output>.points/`), so a re-run submits only what is missing
 and a sweep interrupted by a crash resumes where it stopped.
+
+A finished point is reused only while everything it read is unchanged: its key hashes the
+task, its inputs, the bytes of the files its plan lists (a scenario file, the CSV and FMU
+files the scenario names) and the package's fingerprint (version, Python sources, data
+files, FMU C layer). Editing any of them recomputes the points that read it.
 """
 
 import hashlib
+import importlib.metadata
 import json
 import os
 import traceback
@@ -16,11 +22,44 @@ import pandas as pd
 from .spec import SweepSpec
 from .tasks import TASKS
 
+_PACKAGE_FILES = {".py", ".toml", ".csv", ".c", ".h"}
+"""Suffixes of the package's files that can change a result: sources, data, C code."""
 
-def point_key(spec: SweepSpec, inputs: dict) -> str:
-    """Stable identity of a point: the task and its full inputs, hashed."""
-    canonical = json.dumps({"task": spec.task, "inputs": inputs}, sort_keys=True, default=str)
-    return hashlib.sha256(canonical.encode()).hexdigest()[:20]
+
+def package_fingerprint() -> str:
+    """pamarm's version and a hash of its sources and data files (python/pamarm/**, the FMU
+    C layer): results computed by another version of the code are not reused. About 10 ms;
+    computed once per run."""
+    import pamarm
+
+    from ..resources import c_layer
+
+    root = Path(pamarm.__file__).parent
+    files = sorted(p for p in root.rglob("*") if p.suffix in _PACKAGE_FILES and p.is_file())
+    files += sorted(p for p in (c_layer() / "src").glob("*") if p.suffix in _PACKAGE_FILES)
+    digest = hashlib.sha256(importlib.metadata.version("pamarm").encode())
+    for path in files:
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def point_keys(spec: SweepSpec) -> list[str]:
+    """The cache key of every point of the sweep, in the order of spec.points: the task, the
+    point's full inputs, the bytes of the files it reads and the package fingerprint, hashed.
+    Each file is read once per call however many points read it."""
+    package = package_fingerprint()
+    digests = {}
+    keys = []
+    for point, plan in zip(spec.points, spec.plans):
+        for path in plan.reads:
+            if path not in digests:
+                digests[path] = hashlib.sha256(path.read_bytes()).hexdigest()
+        canonical = json.dumps({"task": spec.task, "inputs": spec.inputs(point), "package": package,
+                                "files": {str(p): digests[p] for p in plan.reads}},
+                               sort_keys=True, default=str)
+        keys.append(hashlib.sha256(canonical.encode()).hexdigest()[:20])
+    return keys
 
 
 def run_point(task_name: str, inputs: dict, shipped: dict | None = None) -> dict:
@@ -39,19 +78,18 @@ def _points_folder(spec: SweepSpec) -> Path:
     return spec.output.with_name(spec.output.name + ".points")
 
 
-def _pending(spec: SweepSpec, reuse: bool):
+def _pending(spec: SweepSpec, keys: list[str], reuse: bool):
+    """(records of the points finished before under the same key, [(key, inputs)] to run)."""
     folder = _points_folder(spec)
     done, todo = {}, []
-    for point in spec.points:
-        inputs = spec.inputs(point)
-        key = point_key(spec, inputs)
+    for key, point in zip(keys, spec.points):
         stored = folder / f"{key}.json"
         if reuse and stored.is_file():
             record = json.loads(stored.read_text())
             if record.get("status") == "ok":
                 done[key] = record
                 continue
-        todo.append((key, inputs))
+        todo.append((key, spec.inputs(point)))
     return done, todo
 
 
@@ -65,9 +103,10 @@ def _store(spec: SweepSpec, key: str, inputs: dict, result: dict) -> dict:
     return record
 
 
-def _assemble(spec: SweepSpec, records: dict) -> pd.DataFrame:
-    order = [point_key(spec, spec.inputs(p)) for p in spec.points]
-    frame = pd.DataFrame([records[k] for k in order if k in records])
+def _assemble(spec: SweepSpec, keys: list[str], records: dict, reused: int) -> pd.DataFrame:
+    """The result table in the order of the points, written to spec.output; attrs say how
+    many points came from the cache (`reused`) and how many were computed now."""
+    frame = pd.DataFrame([records[k] for k in keys if k in records])
     if spec.collect:
         keep = ["point"] + [c for c in frame.columns if c.startswith("in.")] + ["status", "error"]
         missing = [c for c in spec.collect if c not in frame.columns and (frame["status"] == "ok").any()]
@@ -78,6 +117,8 @@ def _assemble(spec: SweepSpec, records: dict) -> pd.DataFrame:
     frame.attrs["task"] = spec.task
     spec.output.parent.mkdir(parents=True, exist_ok=True)
     frame.to_parquet(spec.output, index=False)
+    frame.attrs["reused"] = reused
+    frame.attrs["computed"] = len(records) - reused
     return frame
 
 
@@ -85,11 +126,13 @@ def run_serial(spec: SweepSpec, reuse: bool = True, progress: bool = False) -> p
     """Run every point in this process; the reference the distributed run must equal."""
     from tqdm import tqdm
 
-    records, todo = _pending(spec, reuse)
+    keys = point_keys(spec)
+    records, todo = _pending(spec, keys, reuse)
+    reused = len(records)
     files = TASKS[spec.task].prepare(spec) if todo else {}
     for key, inputs in tqdm(todo, desc=spec.name, disable=not progress):
         records[key] = _store(spec, key, inputs, run_point(spec.task, inputs, files))
-    return _assemble(spec, records)
+    return _assemble(spec, keys, records, reused)
 
 
 def run_sweep(spec: SweepSpec, scheduler: str | None = None, n_workers: int = 2,
@@ -99,9 +142,11 @@ def run_sweep(spec: SweepSpec, scheduler: str | None = None, n_workers: int = 2,
     from dask.distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 
-    records, todo = _pending(spec, reuse)
+    keys = point_keys(spec)
+    records, todo = _pending(spec, keys, reuse)
+    reused = len(records)
     if not todo:
-        return _assemble(spec, records)
+        return _assemble(spec, keys, records, reused)
     cluster = None
     if scheduler is None:
         cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
@@ -125,4 +170,4 @@ def run_sweep(spec: SweepSpec, scheduler: str | None = None, n_workers: int = 2,
         client.close()
         if cluster is not None:
             cluster.close()
-    return _assemble(spec, records)
+    return _assemble(spec, keys, records, reused)

@@ -45,12 +45,14 @@ from .tasks import TASKS, convert_input
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A validated sweep: the task, its fixed inputs and the points to run (SI values)."""
+    """A validated sweep: the task, its fixed inputs and the points to run (SI values), with
+    the plan of every point (the files it reads), in the order of `points`."""
 
     name: str
     task: str
     base: dict
     points: list = field(repr=False)
+    plans: list = field(repr=False)
     varied: tuple = ()
     collect: tuple | None = None
     output: Path | None = None
@@ -147,11 +149,13 @@ def parse_sweep(data: dict, source: str = "<sweep>") -> SweepSpec:
     output = head.get("output", f"results/sweeps/{name}.parquet")
     output = Path(output)
     task.check_inputs(source, {**base, **(points[0] if points else {})})
+    plans = [task.plan({**base, **point}) for point in points]
     plots = data.get("plot", [])
     if not isinstance(plots, list):
         raise InputError(f"{source}: plot", plots, "an array of tables [[plot]]")
     plots = tuple(check_plot(source, i, plot, task) for i, plot in enumerate(plots))
-    return SweepSpec(name=name, task=task_name, base=base, points=points, varied=tuple(varied),
+    return SweepSpec(name=name, task=task_name, base=base, points=points, plans=plans,
+                     varied=tuple(varied),
                      collect=tuple(collect) if collect else None, output=output, plots=plots)
 
 

@@ -2,7 +2,10 @@
 
 Each task names a plain function of SI keyword inputs returning a flat dict of numbers (the
 functions live in pamarm.sweep.computations); it must be deterministic so that a distributed
-sweep equals the serial one point by point.
+sweep equals the serial one point by point. A task may also name a planner: a function of the
+same inputs, run on the client for every point before any point is computed, that checks the
+point and says which files it reads (pamarm.sweep.runner keys the point's cached result on
+their bytes, so that an edited file is never answered from the cache).
 """
 
 import importlib
@@ -31,6 +34,14 @@ def convert_input(key: str, value, dimension: str):
 
 
 @dataclass(frozen=True)
+class PointPlan:
+    """What one point needs, known on the client before it runs: the files it reads
+    (absolute paths; their bytes are part of the point's cache key)."""
+
+    reads: tuple = ()
+
+
+@dataclass(frozen=True)
 class Task:
     """A sweepable computation: `function` is 'module:callable' in pamarm, imported lazily."""
 
@@ -41,6 +52,7 @@ class Task:
     description: str
     ships: str | None = field(default=None)
     settings: bool = False
+    planner: str | None = None
 
     def dimension(self, key: str, name: str) -> str:
         if self.settings and name.startswith(SETTING_PREFIX) and len(name) > len(SETTING_PREFIX):
@@ -61,6 +73,14 @@ class Task:
     def callable(self):
         module, name = self.function.split(":")
         return getattr(importlib.import_module(module), name)
+
+    def plan(self, inputs: dict) -> PointPlan:
+        """Check one point's inputs and list the files it reads, with the task's planner
+        ('module:callable', called with the inputs); a task without one reads no file."""
+        if self.planner is None:
+            return PointPlan()
+        module, name = self.planner.split(":")
+        return getattr(importlib.import_module(module), name)(**inputs)
 
     def prepare(self, spec) -> dict:
         """Files to ship to every worker (name -> bytes), built once on the client."""
@@ -125,6 +145,7 @@ register(Task(
     description="a co-simulation scenario with set.<key> overrides; final values collected",
     ships="pamarm.sweep.computations:ship_fmus",
     settings=True,
+    planner="pamarm.sweep.computations:plan_cosim",
 ))
 
 register(Task(

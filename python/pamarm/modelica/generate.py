@@ -245,8 +245,12 @@ def arm_source(n_sections: int) -> str:
         lines.append(f"  PAMArm.Sources.Position end{k + 1};")
         lines.append(f'  parameter Real h0_{k + 1}(unit="m") = {_literal(section.rest_length)} '
                      f'"Rest length of PAM {k + 1}";')
+    # all q before all qd: rumoca 0.10.2 solves the coupled M(q) der(qd) = ... block only
+    # when its derivatives are contiguous state slots, which follow the declaration order
+    # (docs/modelica.md, "rumoca 0.10.2 limits met")
     for k in range(n_q):
         lines.append(f'  Real q{k + 1}(unit="m", start=0, fixed=true) "Length change of PAM {k + 1}";')
+    for k in range(n_q):
         lines.append(f'  Real qd{k + 1}(unit="m/s", start=0, fixed=true) "Length rate of PAM {k + 1}";')
     lines.append(f"  PAMArm.Arm.{dynamics} dynamics;")
     lines.append("equation")

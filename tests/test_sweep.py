@@ -261,3 +261,40 @@ def test_rerun_with_another_package_version_recomputes(tmp_path, monkeypatch):
     monkeypatch.setattr(runner, "package_fingerprint", lambda: "another version")
     frame = run_serial(spec)
     assert frame.attrs["reused"] == 0 and frame.attrs["computed"] == 6
+
+
+def test_sweep_through_a_scheduler_whose_worker_runs_in_another_folder(tmp_path, monkeypatch):
+    """The sweep file names its scenario relative to the client's folder; the worker runs
+    in an empty folder and still finds everything (absolute paths, shipped FMUs)."""
+    from pathlib import Path
+
+    from dask.distributed import Client, LocalCluster
+
+    client_folder, worker_folder = tmp_path / "client", tmp_path / "worker"
+    (client_folder / "scenarios").mkdir(parents=True)
+    worker_folder.mkdir()
+    scenario = Path(__file__).parent.parent / "scenarios" / "valve_step.toml"
+    (client_folder / "scenarios" / "valve_step.toml").write_text(scenario.read_text())
+    (client_folder / "batch.toml").write_text("""
+[sweep]
+name = "elsewhere"
+task = "cosim"
+output = "results/elsewhere.parquet"
+[base]
+scenario = "scenarios/valve_step.toml"
+stop_time = "0.2s"
+[[grid]]
+name = "set.components.supply.build.pressure"
+values = ["308.325kPa", "653.325kPa"]
+""")
+    monkeypatch.chdir(client_folder)
+    spec = load_sweep("batch.toml")
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None, local_directory=str(worker_folder)) as cluster, \
+            Client(cluster) as client:
+        client.run(os.chdir, str(worker_folder))
+        assert set(client.run(os.getcwd).values()) == {str(worker_folder)}
+        frame = run_sweep(spec, scheduler=cluster.scheduler_address, progress=False)
+    assert (frame["status"] == "ok").all(), frame["error"].tolist()
+    assert (client_folder / "results" / "elsewhere.parquet").is_file()
+    assert frame["in.scenario"].iloc[0] == str(client_folder / "scenarios" / "valve_step.toml")

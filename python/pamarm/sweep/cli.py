@@ -4,12 +4,26 @@ import dataclasses
 from pathlib import Path
 
 from ..cli import emit
+from ..errors import InputError, require_integer
+from ..units import parse_quantity
+
+
+def _connect_timeout(text: str) -> float:
+    """--connect-timeout: a time > 0, seconds or with a unit ('500ms')."""
+    seconds = parse_quantity(text, "time", "--connect-timeout")
+    if not seconds > 0:
+        raise InputError("--connect-timeout", text, "a time > 0 (seconds, or with a unit: '500ms')")
+    return seconds
 
 
 def _run(args) -> int:
-    from .runner import run_serial, run_sweep
+    require_integer("--workers", args.workers, 1)
+    timeout = _connect_timeout(args.connect_timeout)
+    from .runner import check_scheduler_address, run_serial, run_sweep
     from .spec import load_sweep
 
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler, "--scheduler")
     spec = load_sweep(args.sweep_file)
     if args.out is not None:
         spec = dataclasses.replace(spec, output=Path(args.out))
@@ -17,7 +31,7 @@ def _run(args) -> int:
         frame = run_serial(spec, reuse=not args.fresh, progress=not args.json)
     else:
         frame = run_sweep(spec, scheduler=args.scheduler, n_workers=args.workers,
-                          reuse=not args.fresh, progress=not args.json)
+                          reuse=not args.fresh, progress=not args.json, connect_timeout=timeout)
     from .plots import plot_sweep
     from .tasks import TASKS
 
@@ -45,7 +59,10 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser("sweep", help="run a parameter study (sweep file)")
     parser.add_argument("sweep_file", help="TOML sweep file (see scenarios/sweeps/README.md)")
     parser.add_argument("--scheduler", help="address of an existing dask scheduler, tcp://host:port")
-    parser.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="local worker processes, >= 1 (default 2; not with --scheduler)")
+    parser.add_argument("--connect-timeout", default="10s",
+                        help="how long to wait for the --scheduler to answer (default 10s)")
     parser.add_argument("--serial", action="store_true", help="run in this process, no dask")
     parser.add_argument("--fresh", action="store_true", help="recompute points already done")
     parser.add_argument("--out", help="Parquet output file (default from the sweep file)")

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..errors import InputError, require_integer, require_number
 from .spec import SweepSpec
 from .tasks import TASKS
 
@@ -135,11 +136,54 @@ def run_serial(spec: SweepSpec, reuse: bool = True, progress: bool = False) -> p
     return _assemble(spec, keys, records, reused)
 
 
+def check_scheduler_address(address: str, field: str = "scheduler") -> str:
+    """Return a dask scheduler address (scheme://host:port, e.g. tcp://10.0.0.5:8786) or
+    raise InputError naming the field: a malformed address is refused before connecting."""
+    from distributed.comm import parse_address
+    from distributed.comm.addressing import parse_host_port
+    from distributed.comm.registry import backends
+
+    schemes = sorted(set(backends) - {"inproc"})  # inproc addresses live inside one process
+    expected = f"a dask scheduler address scheme://host:port, scheme one of {schemes}"
+    try:
+        scheme, location = parse_address(address, strict=True)
+        host, port = parse_host_port(location)
+    except (TypeError, ValueError):
+        raise InputError(field, address, expected) from None
+    if scheme not in schemes or not host or not 0 < port < 65536:
+        raise InputError(field, address, expected)
+    return address
+
+
+def _connect(scheduler: str | None, n_workers: int, connect_timeout: float):
+    """(client, the LocalCluster it owns or None): a client of the scheduler at `scheduler`,
+    or of a new LocalCluster of `n_workers` processes. A scheduler that does not answer
+    within `connect_timeout` seconds is an InputError."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is None:
+        require_integer("n_workers", n_workers, 1)
+        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        return Client(cluster), cluster
+    check_scheduler_address(scheduler)
+    require_number("connect_timeout", connect_timeout, 0.0, lower_open=True)
+    try:
+        return Client(scheduler, timeout=connect_timeout), None
+    except OSError:
+        raise InputError("scheduler", scheduler,
+                         f"a dask scheduler that answers within {connect_timeout:g} s") from None
+
+
 def run_sweep(spec: SweepSpec, scheduler: str | None = None, n_workers: int = 2,
-              reuse: bool = True, progress: bool = True, retries: int = 3) -> pd.DataFrame:
+              reuse: bool = True, progress: bool = True, retries: int = 3,
+              connect_timeout: float = 10.0) -> pd.DataFrame:
     """Run the sweep on dask.distributed: an existing scheduler address, or a LocalCluster
-    of `n_workers` processes. A worker that dies has its tasks retried on another."""
-    from dask.distributed import Client, LocalCluster, as_completed
+    of `n_workers` processes. A worker that dies has its tasks retried on another.
+
+    The workers need no file of the client: paths in the points are absolute (resolved when
+    the sweep file was read) and the FMUs are shipped as bytes."""
+    from dask.distributed import as_completed
     from tqdm import tqdm
 
     keys = point_keys(spec)
@@ -147,13 +191,7 @@ def run_sweep(spec: SweepSpec, scheduler: str | None = None, n_workers: int = 2,
     reused = len(records)
     if not todo:
         return _assemble(spec, keys, records, reused)
-    cluster = None
-    if scheduler is None:
-        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
+    client, cluster = _connect(scheduler, n_workers, connect_timeout)
     try:
         files = TASKS[spec.task].prepare(spec)
         shipped = client.scatter(files, broadcast=True) if files else None

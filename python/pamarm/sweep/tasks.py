@@ -10,6 +10,7 @@ their bytes, so that an edited file is never answered from the cache).
 
 import importlib
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from ..errors import InputError, require_bool, require_integer
 from ..units import parse_quantity
@@ -19,11 +20,18 @@ SETTING_PREFIX = "set."
 
 
 def convert_input(key: str, value, dimension: str):
-    """Convert one sweep input: text as is, integers checked, physical quantities to SI."""
+    """Convert one sweep input: text as is, a file to its absolute path (relative to the
+    working folder, so that a worker in another folder finds it), integers checked,
+    physical quantities to SI."""
+    if dimension in ("text", "file") and not isinstance(value, str):
+        raise InputError(key, value, "a string")
     if dimension == "text":
-        if not isinstance(value, str):
-            raise InputError(key, value, "a string")
         return value
+    if dimension == "file":
+        path = Path(value).resolve()
+        if not path.is_file():
+            raise InputError(key, value, "an existing file (relative to the working folder)")
+        return str(path)
     if dimension == "integer":
         return require_integer(key, value)
     if dimension == "boolean":
@@ -140,7 +148,7 @@ register(Task(
 register(Task(
     name="cosim",
     function="pamarm.sweep.computations:cosim_scenario",
-    inputs={"scenario": "text", "stop_time": "time"},
+    inputs={"scenario": "file", "stop_time": "time"},
     required=("scenario",),
     description="a co-simulation scenario with set.<key> overrides; final values collected",
     ships="pamarm.sweep.computations:ship_fmus",

@@ -6,27 +6,91 @@ numpy and the arm's models are imported by the command that runs, not when the p
 built, so that `pamarm --help` answers at once.
 """
 
-from ..errors import InputError
+from ..errors import InputError, require_integer, require_number
 from ..units import parse_quantity
 
+DEFAULT_SECTIONS = 3
+"""Sections of the seed's arm, used when neither --arm nor --sections says otherwise."""
+
+DEFAULT_PLOT_STEPS = 6
+"""Pressure steps per section of `plot workspace` when --steps is not given."""
+
 P_UNIT = 1e3
+
+
+def _items(text, field, count=None):
+    """The comma-separated items of an option as written, optionally exactly count of them."""
+    items = [item.strip() for item in str(text).split(",")]
+    if count is not None and len(items) != count:
+        raise InputError(field, text, f"{count} comma-separated values")
+    return items
 
 
 def _quantities(text, dimension, field, count=None):
     """Comma-separated quantities ('1cm,0,-2mm') to SI floats, optionally exactly count of them."""
     import numpy as np
 
-    items = [item for item in str(text).split(",")]
-    if count is not None and len(items) != count:
-        raise InputError(field, text, f"{count} comma-separated values")
     return np.array([parse_quantity(item, dimension, f"{field}[{k}]")
-                     for k, item in enumerate(items)])
+                     for k, item in enumerate(_items(text, field, count))])
+
+
+def _pressures(text, field, count):
+    """count gauge pressures (Pa), each in the seed's test range 0..621 kPa (90 psi)."""
+    from .statics import P_MAX_GAUGE
+
+    pressures = _quantities(text, "pressure", field, count)
+    for k, (item, value) in enumerate(zip(_items(text, field), pressures)):
+        if not 0.0 <= value <= P_MAX_GAUGE:
+            raise InputError(f"{field}[{k}]", item, f"a gauge pressure in "
+                             f"0..{P_MAX_GAUGE / P_UNIT:g} kPa (the seed's range)")
+    return pressures
+
+
+def _bending_angles(text, field, count):
+    """count bending angles (rad) in [0, 180) deg: a section bends at most half a turn."""
+    import numpy as np
+
+    angles = _quantities(text, "angle", field, count)
+    for k, (item, value) in enumerate(zip(_items(text, field), angles)):
+        if not 0.0 <= value < np.pi:
+            raise InputError(f"{field}[{k}]", item, "a bending angle in [0, 180) deg")
+    return angles
+
+
+def _length_changes(text, description):
+    """--q: the 3 N PAM length changes (m), each PAM within its braid model's lengths and each
+    section bent less than half a turn (what the pose, the statics and the seed cover)."""
+    import numpy as np
+
+    from .description import PAMS_PER_SECTION
+    from .kinematics import pam_length_limits, section_shape
+
+    q = _quantities(text, "length", "--q", description.n_q)
+    rest = np.repeat([section.rest_length for section in description.sections], PAMS_PER_SECTION)
+    shortest, longest = pam_length_limits(description)
+    low, high = 100 * (shortest - rest), 100 * (longest - rest)
+    for k, item in enumerate(_items(text, "--q")):
+        if not shortest[k] < rest[k] + q[k] < longest[k]:
+            raise InputError(f"--q[{k}]", item, f"a length change in ({low[k]:.4g}, "
+                             f"{high[k]:.4g}) cm, where the PAM model holds")
+    for i, section in enumerate(description.sections):
+        pams = q[PAMS_PER_SECTION * i:PAMS_PER_SECTION * (i + 1)]
+        theta = section_shape(pams, section.radius, section.pam_angles)[1]
+        if not theta < np.pi:
+            raise InputError("--q", text, "length changes that bend each section less than "
+                             f"180 deg (section {i + 1} bends {np.degrees(theta):.0f} deg)")
+    return q
 
 
 def _description(args):
     """Arm description from --arm FILE or the seed's default with --sections N."""
     from .description import default_arm, load_arm
-    description = load_arm(args.arm) if args.arm else default_arm(args.sections)
+    if args.arm:
+        _refuse_options(args, ("--sections",), "beside --arm (the file gives the sections)")
+        description = load_arm(args.arm)
+    else:
+        sections = DEFAULT_SECTIONS if args.sections is None else args.sections
+        description = default_arm(require_integer("--sections", sections, 1))
     if args.no_ossicles:
         from .experiments import with_ossicles
         description = with_ossicles(description, False)
@@ -41,10 +105,18 @@ def _model(description):
 def _payload(args, description):
     if args.payload is None:
         return description.payload_mass
-    mass = parse_quantity(args.payload, "mass", "payload")
+    mass = parse_quantity(args.payload, "mass", "--payload")
     if mass < 0.0:
-        raise InputError("payload", args.payload, "a mass >= 0")
+        raise InputError("--payload", args.payload, "a mass >= 0")
     return mass
+
+
+def _refuse_options(args, options, why: str) -> None:
+    """Refuse any of the options that was given although the command would ignore it."""
+    for option in options:
+        value = getattr(args, option.lstrip("-").replace("-", "_"))
+        if value is not None:
+            raise InputError(option, value, f"no {option} {why}")
 
 
 def pose_report(description, q) -> dict:
@@ -106,17 +178,16 @@ def _run_pose(args):
     import numpy as np
 
     from ..cli import emit
-    from .statics import check_angles, target_q
+    from .statics import target_q
     description = _description(args)
     if args.q is not None:
-        q = _quantities(args.q, "length", "q", description.n_q)
+        _refuse_options(args, ("--theta", "--phi"), "beside --q (give one or the other)")
+        q = _length_changes(args.q, description)
     elif args.theta is not None:
-        theta = _quantities(args.theta, "angle", "theta", description.n_sections)
-        phi = (_quantities(args.phi, "angle", "phi", description.n_sections)
-               if args.phi is not None else np.zeros(description.n_sections))
-        theta, phi = check_angles(theta, phi, description.n_sections)
+        theta, phi = _angles(args, description.n_sections)
         q = target_q(description, theta, phi)
     else:
+        _refuse_options(args, ("--phi",), "without --theta")
         q = np.zeros(description.n_q)
     report = pose_report(description, q)
     emit(report, args.json, _pose_text(report))
@@ -127,40 +198,66 @@ def _run_statics(args):
     from ..cli import emit
     from .statics import forward_statics
     description = _description(args)
-    pressures = _quantities(args.pressures, "pressure", "pressures", description.n_q)
+    pressures = _pressures(args.pressures, "--pressures", description.n_q)
     solution = forward_statics(_model(description), pressures, _payload(args, description))
     report = _solution_report(description, solution)
     emit(report, args.json, _solution_text(report))
     return 0
 
 
-def _run_inverse(args):
+def _angles(args, n_sections):
+    """--theta (and --phi, default 0) per section as radians."""
     import numpy as np
 
+    theta = _bending_angles(args.theta, "--theta", n_sections)
+    phi = (_quantities(args.phi, "angle", "--phi", n_sections) if args.phi is not None
+           else np.zeros(n_sections))
+    return theta, phi
+
+
+def _active_pams(text, n_sections):
+    """--active as the seed numbers PAMs, 1..3 per section, returned 0-based for the statics."""
+    active = []
+    for k, item in enumerate(_items(text, "--active", n_sections)):
+        if item not in ("1", "2", "3"):
+            raise InputError(f"--active[{k}]", item, "a PAM number 1, 2 or 3")
+        active.append(int(item) - 1)
+    return active
+
+
+def _run_inverse(args):
     from ..cli import emit
     from .statics import inverse_statics, single_pam_inverse
     description = _description(args)
-    model, payload = _model(description), _payload(args, description)
     n = description.n_sections
+    payload = _payload(args, description)
+    slope = None
+    if args.proximal_slope is not None:
+        slope = parse_quantity(args.proximal_slope, "pressure", "--proximal-slope")
+        if slope < 0.0:
+            raise InputError("--proximal-slope", args.proximal_slope, "a pressure >= 0 per N m")
     if args.method == "single":
         if args.theta is None or args.active is None:
-            raise InputError("--method single", None, "--theta and --active (PAM 1..3 per section)")
-        theta = _quantities(args.theta, "angle", "theta", n)
-        active = [int(a) - 1 for a in _quantities(args.active, "dimensionless", "active", n)]
-        solution = single_pam_inverse(model, theta, active, payload)
+            raise InputError("--method", "single", "--theta and --active (PAM 1..3 per section)")
+        _refuse_options(args, ("--tip", "--phi"),
+                        "with --method single (it takes --theta and --active)")
+        theta = _bending_angles(args.theta, "--theta", n)
+        active = _active_pams(args.active, n)
+        solution = single_pam_inverse(_model(description), theta, active, payload)
     elif args.tip is not None:
-        solution = inverse_statics(model, tip=_quantities(args.tip, "length", "tip", 3),
-                                   payload=payload)
+        _refuse_options(args, ("--theta", "--phi", "--active"),
+                        "beside --tip (give one or the other)")
+        tip = _quantities(args.tip, "length", "--tip", 3)
+        solution = inverse_statics(_model(description), tip=tip, payload=payload)
     elif args.theta is not None:
-        theta = _quantities(args.theta, "angle", "theta", n)
-        phi = (_quantities(args.phi, "angle", "phi", n) if args.phi is not None
-               else np.zeros(n))
-        solution = inverse_statics(model, theta=theta, phi=phi, payload=payload)
+        _refuse_options(args, ("--active",),
+                        "with --method min-pressure (only --method single takes it)")
+        theta, phi = _angles(args, n)
+        solution = inverse_statics(_model(description), theta=theta, phi=phi, payload=payload)
     else:
         raise InputError("target", None, "--theta (and --phi) per section, or --tip x,y,z")
-    if args.proximal_slope is not None:
+    if slope is not None:
         from .statics import proximal_correction
-        slope = parse_quantity(args.proximal_slope, "pressure", "proximal-slope")
         solution = proximal_correction(solution, description, slope)
     report = _solution_report(description, solution)
     report["method"] = args.method
@@ -169,14 +266,18 @@ def _run_inverse(args):
 
 
 def _run_workspace(args):
-    import numpy as np
-
     from ..cli import emit
     from .experiments import ossicle_area_ratio
     description = _description(args)
-    loads = _quantities(args.loads, "mass", "loads")
-    if np.any(loads < 0.0):
-        raise InputError("loads", args.loads, "masses >= 0")
+    loads = _quantities(args.loads, "mass", "--loads")
+    for k, (item, load) in enumerate(zip(_items(args.loads, "--loads"), loads)):
+        if load < 0.0:
+            raise InputError(f"--loads[{k}]", item, "a mass >= 0")
+    require_integer("--steps", args.steps, 1)
+    require_number("--shrink", args.shrink, 0.0, 1.0)
+    if args.png:
+        from .plots import check_image_path
+        check_image_path(args.png, "--png")
     table, workspaces = ossicle_area_ratio(description, loads, n_steps=args.steps,
                                            shrink=args.shrink)
     if args.png:
@@ -196,26 +297,33 @@ def _run_plot(args):
     from ..cli import emit
     from . import plots
     from .statics import forward_statics
+    out = plots.check_image_path(args.out, "--out")
     description = _description(args)
+    if args.what != "arm":
+        _refuse_options(args, ("--pressures",), f"with '{args.what}' (only 'arm' takes it)")
+    if args.what != "workspace":
+        _refuse_options(args, ("--steps",), f"with '{args.what}' (only 'workspace' takes it)")
     if args.what == "arm":
-        pressures = (_quantities(args.pressures, "pressure", "pressures", description.n_q)
+        pressures = (_pressures(args.pressures, "--pressures", description.n_q)
                      if args.pressures else np.zeros(description.n_q))
         solution = forward_statics(_model(description), pressures, _payload(args, description))
-        path = plots.plot_arm(description, solution.q, args.out)
+        path = plots.plot_arm(description, solution.q, out)
     elif args.what == "pressure-angle":
         from .experiments import bending_experiment
-        path = plots.plot_pressure_angle(bending_experiment(), args.out)
+        path = plots.plot_pressure_angle(bending_experiment(), out)
     else:
         from .experiments import ossicle_area_ratio
-        _, workspaces = ossicle_area_ratio(description, [0.0, 0.25], n_steps=args.steps)
-        path = plots.plot_workspace(workspaces, args.out)
+        steps = DEFAULT_PLOT_STEPS if args.steps is None else args.steps
+        require_integer("--steps", steps, 1)
+        _, workspaces = ossicle_area_ratio(description, [0.0, 0.25], n_steps=steps)
+        path = plots.plot_workspace(workspaces, out)
     emit({"png": str(path)}, args.json, f"wrote {path}")
     return 0
 
 
 def _common(parser):
     parser.add_argument("--arm", help="arm description TOML file (default: the seed's arm)")
-    parser.add_argument("--sections", type=int, default=3,
+    parser.add_argument("--sections", type=int,
                         help="number of sections of the default arm (default 3)")
     parser.add_argument("--no-ossicles", action="store_true", help="remove the ossicles")
     parser.add_argument("--payload", help="tip payload, e.g. 250g (default: the description's)")
@@ -268,5 +376,5 @@ def register(subparsers) -> None:
     plot.add_argument("what", choices=("arm", "pressure-angle", "workspace"))
     plot.add_argument("--out", required=True, help="PNG file to write")
     plot.add_argument("--pressures", help="with 'arm': gauge pressures (default all 0)")
-    plot.add_argument("--steps", type=int, default=6, help="with 'workspace': pressure steps")
+    plot.add_argument("--steps", type=int, help="with 'workspace': pressure steps")
     plot.set_defaults(run=_run_plot)

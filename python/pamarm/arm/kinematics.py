@@ -196,6 +196,22 @@ def chain(description, q) -> list:
     return poses
 
 
+def pam_length_limits(description) -> tuple:
+    """(shortest, longest) PAM length in m for every PAM in q order: where its model holds.
+
+    pamarm.pam.geometry.length_limits of each section's PAM preset: between these lengths
+    the bladder neither fills the braid nor closes its bore. A PAM length h_i0 + q_ij
+    outside them has no force and no pose (the braid cannot be that long or that short).
+    """
+    from ..pam.geometry import length_limits
+    from ..pam.presets import load_preset
+
+    limits = [length_limits(load_preset(section.pam_preset)) for section in description.sections]
+    shortest = np.repeat([low for low, _ in limits], PAMS_PER_SECTION)
+    longest = np.repeat([high for _, high in limits], PAMS_PER_SECTION)
+    return shortest, longest
+
+
 def payload_position(description, poses):
     """Where the payload hangs: the last divider's centre (seed Sec. 5.4) or the tip."""
     last = poses[-1]

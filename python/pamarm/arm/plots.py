@@ -5,6 +5,8 @@ Matplotlib with the Agg backend (no display needed); every function writes one f
 or GIF for animate_arm) and returns its path.
 """
 
+from pathlib import Path
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -12,10 +14,28 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..errors import InputError  # noqa: E402
 from .kinematics import arc_position, arc_rotation, chain  # noqa: E402
 
 _PAM_COLOURS = ("tab:red", "tab:green", "tab:blue")
 _SAMPLES = 25
+
+IMAGE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+"""File endings of the pictures these functions write (matplotlib picks the format by them)."""
+
+
+def check_image_path(path, field: str = "path") -> Path:
+    """path as a Path, refused unless it ends in one of IMAGE_SUFFIXES and is not a folder.
+
+    Called before a picture is computed, so that a wrong name costs no work: matplotlib
+    would only refuse it (with a traceback) after the whole computation.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(field, str(path), "a picture file name (this is a folder)")
+    if path.suffix.lower() not in IMAGE_SUFFIXES:
+        raise InputError(field, str(path), f"a picture file ending in {', '.join(IMAGE_SUFFIXES)}")
+    return path
 
 
 def arm_geometry(description, q, samples: int = _SAMPLES) -> dict:

@@ -13,7 +13,8 @@ from itertools import product
 import numpy as np
 import shapely
 
-from ..errors import InputError, require_finite, require_nonnegative
+from ..errors import (InputError, require_finite, require_integer, require_nonnegative,
+                      require_number)
 from .description import PAMS_PER_SECTION
 from .statics import P_MAX_GAUGE, PressureRamp
 
@@ -112,6 +113,8 @@ def workspace(model, payload=0.0, *, p_max=P_MAX_GAUGE, n_steps=8, shrink=SEED_S
     p_max = require_finite("p_max", p_max)
     if not 0.0 < p_max <= P_MAX_GAUGE:
         raise InputError("p_max", p_max, f"a gauge pressure in (0, {P_MAX_GAUGE:g}] Pa")
+    require_integer("n_steps", n_steps, 1)
+    require_number("shrink", shrink, 0.0, 1.0)
     traces, failures = {}, 0
     for combination in combinations(model.description.n_sections):
         trace, failed = tip_trace(model, combination, payload, p_max, n_steps)

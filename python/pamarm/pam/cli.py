@@ -21,20 +21,59 @@ FITTABLE_MODELS = ("force_balance", "mooney_rivlin")
 """Choices of `fit --model`: pamarm.pam.identification.FITTABLE_MODELS (same test)."""
 
 
-def _quantities(text, dimension, field):
-    """'207kPa,552kPa' -> [207000.0, 552000.0] (SI)."""
-    items = [item for item in str(text).split(",") if item.strip()]
+MAX_GAUGE_PRESSURE = 1.0e6
+"""Highest gauge pressure (Pa) the pam commands accept: the seed tests its PAMs up to
+621 kPa (90 psi); 1 MPa leaves room for other PAMs, and anything above is a typo
+(1GPa for 1MPa) rather than a pressure a McKibben muscle holds."""
+
+
+def _items(text, field):
+    """The comma-separated items of an option ('207kPa, 552kPa' -> ['207kPa', '552kPa'])."""
+    items = [item.strip() for item in str(text).split(",") if item.strip()]
     if not items:
-        raise InputError(field, text, f"one or more comma-separated {dimension} values")
-    return [parse_quantity(item.strip(), dimension, field) for item in items]
+        raise InputError(field, text, "one or more comma-separated values")
+    return items
 
 
 def _pressures(text, field="--pressure"):
-    values = _quantities(text, "pressure", field)
-    for value in values:
-        if value < 0:
-            raise InputError(field, text, "gauge pressures >= 0")
-    return values
+    """Gauge pressures (Pa) from '207kPa,80psi', each in 0..MAX_GAUGE_PRESSURE."""
+    pressures = []
+    for item in _items(text, field):
+        value = parse_quantity(item, "pressure", field)
+        if not 0.0 <= value <= MAX_GAUGE_PRESSURE:
+            raise InputError(field, item,
+                             f"a gauge pressure in 0..{MAX_GAUGE_PRESSURE / 1e3:g} kPa")
+        pressures.append(value)
+    return pressures
+
+
+def _lengths(args, p):
+    """PAM lengths (m) from --length or --contraction, each where p's braid model is defined.
+
+    The force models hold between the lengths where the bladder fills the braid and where its
+    bore closes (pamarm.pam.geometry.length_limits); outside them the force is undefined (NaN),
+    so such a length is refused naming the option the user wrote and the valid range in its terms.
+    """
+    from .geometry import length_limits
+
+    shortest, longest = length_limits(p)
+    lengths = []
+    if args.length is not None:
+        for item in _items(args.length, "--length"):
+            length = parse_quantity(item, "length", "--length")
+            if not shortest < length < longest:
+                raise InputError("--length", item, f"a length in ({100 * shortest:.4g}, "
+                                 f"{100 * longest:.4g}) cm, where the {p.name} model is defined")
+            lengths.append(length)
+        return lengths
+    most, least = 1.0 - shortest / p.rest_length, 1.0 - longest / p.rest_length
+    for item in _items(args.contraction, "--contraction"):
+        contraction = parse_quantity(item, "dimensionless", "--contraction")
+        if not least < contraction < most:
+            raise InputError("--contraction", item, f"a contraction in ({100 * least:.4g}, "
+                             f"{100 * most:.4g}) %, where the {p.name} model is defined")
+        lengths.append(p.rest_length * (1.0 - contraction))
+    return lengths
 
 
 def _read_data(args):
@@ -74,14 +113,7 @@ def run_force(args) -> int:
 
     p = load_preset(args.preset)
     pressures = _pressures(args.pressure)
-    if args.length is not None:
-        lengths = _quantities(args.length, "length", "--length")
-    else:
-        contractions = _quantities(args.contraction, "dimensionless", "--contraction")
-        lengths = [p.rest_length * (1.0 - c) for c in contractions]
-    for L in lengths:
-        if not L > 0:
-            raise InputError("--length", L, "a positive length")
+    lengths = _lengths(args, p)
     rows = [{"pressure": P, "length": L, "contraction": 1.0 - L / p.rest_length,
              "force": float(force(p, L, P, args.model))} for P in pressures for L in lengths]
     text = "\n".join(f"P = {r['pressure'] / 1e3:8.1f} kPa  L = {r['length'] * 100:7.3f} cm  "
@@ -139,6 +171,7 @@ def run_fit(args) -> int:
 
 def run_search(args) -> int:
     """Fit every bladder-law structure with the linear term and rank them (seed Fig. 2.10)."""
+    from .identification import CONVERGED_STATUSES
     from .structure_search import search_structures, search_table
 
     data = _read_data(args)
@@ -148,7 +181,9 @@ def run_search(args) -> int:
              for k, v in row.items()} for row in table.to_dict(orient="records")]
     lines = [f"{'rank':>4} {'structure':24s} {'terms':>5} {'Delta %':>8} {'RMS %':>7} {'max %':>7}"]
     lines += [f"{r['rank']:4d} {r['structure']:24s} {r['n_terms']:5d} {r['delta_percent']:8.3f} "
-              f"{r['rms_percent']:7.3f} {r['max_percent']:7.3f}" for r in rows]
+              f"{r['rms_percent']:7.3f} {r['max_percent']:7.3f}"
+              + ("" if r["status"] in CONVERGED_STATUSES else f"  did not converge ({r['status']})")
+              for r in rows]
     emit(rows, args.json, "\n".join(lines))
     return 0
 
@@ -156,10 +191,11 @@ def run_search(args) -> int:
 def run_report(args) -> int:
     """Write the characterization report of a preset or of a PAM fitted to a data file."""
     from .presets import load_preset
-    from .report import write_report
+    from .report import check_out_dir, write_report
 
     if args.data is None and args.preset is None:
         raise InputError("--preset", None, "a preset name or a data file to fit")
+    check_out_dir(args.out, "--out")
     pressures = _pressures(args.pressure) if args.pressure else None
     data = identification = search = None
     if args.data is not None:

@@ -44,6 +44,9 @@ _COLUMN_DIMENSIONS = {
 }
 _UNIT_ALIASES = {"percent": "%", "pct": "%", "1": ""}
 DIRECTIONS = ("loading", "unloading")
+OPPOSITE_FORCE_TOLERANCE = 0.01
+"""Forces of the map's minority sign up to this fraction of its largest force pass as the
+noise of a slack muscle's load cell; larger ones are refused (a PAM only pulls or pushes)."""
 FESTO_FORCE_MAP = "festo_dmsp20_300_force_map.csv"
 """File name, in pamarm's package data, of the measured Festo DMSP-20-300 force map."""
 
@@ -175,6 +178,8 @@ def read_force_map(path, *, rest_length=None, inner_diameter=None, outer_diamete
     a negative length or pressure, or a contraction that contradicts length and rest length.
     """
     path = Path(path)
+    if path.is_dir():
+        raise InputError("force map", str(path), "a CSV file (this is a folder)")
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
@@ -277,7 +282,27 @@ def _read_columns(path, table_lines):
     result = {base: np.array(values) for base, values in columns.items()}
     result["_lines"] = np.array(numbers[1:])
     result["_names"] = {base: entry[1] for base, entry in parsed.items()}
+    _check_force_sign(path, result, parsed["force"][2])
     return result
+
+
+def _check_force_sign(path, columns, scale):
+    """Refuse a map whose forces disagree in sign, naming the first row of the other sign.
+
+    A contractile PAM pulls (tension >= 0) and an extensile one pushes (<= 0), so one map
+    holds one sign; the sign of the sum says which PAM it is (as the identification reads
+    it), and forces of the other sign beyond OPPOSITE_FORCE_TOLERANCE of the largest are errors.
+    """
+    force = columns["force"]
+    sign = 1.0 if np.sum(force) >= 0.0 else -1.0
+    limit = OPPOSITE_FORCE_TOLERANCE * np.max(np.abs(force))
+    wrong = np.flatnonzero(sign * force < -limit)
+    if len(wrong):
+        i = wrong[0]
+        expected = ("a tension >= 0 (the map is of a contractile PAM, which pulls)" if sign > 0
+                    else "a force <= 0 (the map is of an extensile PAM, which pushes)")
+        raise InputError(f"{path}:{columns['_lines'][i]}:{columns['_names']['force']}",
+                         float(force[i] / scale), expected)
 
 
 def _lengths(path, columns, header_rest_length, explicit_rest_length):

@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import nnls
 
-from ..errors import InputError, PamarmError
+from ..errors import InputError, NoSolutionError, PamarmError
 from .force_map import ForceMap
 from .metrics import deadband_pressure, free_stroke
 from .models import check_model, force
@@ -37,6 +37,9 @@ GEOMETRY_FIELDS = ("braid_angle", "bladder_thickness", "deadband_pressure")
 FITTABLE_MODELS = ("force_balance", "mooney_rivlin")
 INTERMEDIATE_FRACTIONS = (0.25, 0.50, 0.75)
 """Fractions of the measured free contraction where Delta_IC is evaluated (Seed Eq. 2.20)."""
+
+CONVERGED_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+"""IPOPT statuses of a fit whose parameters can be reported; any other is a failed fit."""
 
 INTERRUPTED_STATUSES = ("NonIpopt_Exception_Thrown", "User_Requested_Stop")
 """IPOPT statuses of a solve stopped from outside: CasADi catches Ctrl-C inside IPOPT (its
@@ -381,6 +384,24 @@ def _allowed_columns(model: str, powers) -> np.ndarray:
     return np.array([i in powers for i in range(1, N_POWERS + 1) for _ in "IS"])
 
 
+def require_fittable(data: ForceMap, fitted: tuple) -> None:
+    """Refuse a force map that cannot determine a fit, before any work is done.
+
+    The law's slopes E_iS scale with pressure, so non-zero forces at one pressure cannot
+    tell them from the intercepts E_iI; and the fitted geometry plus the two coefficients of
+    the smallest law need as many non-zero forces. A zero force is a slack muscle and says
+    nothing about the law (a one-row or all-zero map would "fit" with 0 % error).
+    """
+    loaded = data.force != 0.0
+    n_loaded, n_pressures = int(np.sum(loaded)), len(np.unique(data.pressure[loaded]))
+    needed = len(fitted) + 2
+    if n_pressures < 2 or n_loaded < needed:
+        raise PamarmError(f"{data.source}: {n_loaded} non-zero force(s) at {n_pressures} "
+                          f"pressure(s); a fit needs non-zero forces at 2 or more pressures and "
+                          f"{needed} or more in all (the fitted {', '.join(fitted) or 'law'} "
+                          "and 2 law coefficients)")
+
+
 def _problem(data, model, base, fitted, thickness_term):
     """Build the layout and problem for one data set (shared by fits and the structure search)."""
     check_model(model)
@@ -390,10 +411,11 @@ def _problem(data, model, base, fitted, thickness_term):
     start = initial_parameters(averaged, base, thickness_term=thickness_term)
     if fitted is None:
         fitted = default_fitted(averaged, base is not None, model)
-    fitted = tuple(f for f in GEOMETRY_FIELDS if f in fitted)
-    unknown = sorted(set(fitted) - set(GEOMETRY_FIELDS)) if fitted else []
+    unknown = sorted(set(fitted) - set(GEOMETRY_FIELDS))
     if unknown:
         raise InputError("fit", unknown[0], f"one of {', '.join(GEOMETRY_FIELDS)}")
+    fitted = tuple(f for f in GEOMETRY_FIELDS if f in fitted)
+    require_fittable(averaged, fitted)
     tie = (averaged.inner_diameter / 2 if averaged.inner_diameter is not None
            and averaged.outer_diameter is None else None)
     return _Problem(averaged, _Layout(start, model, fitted, tie))
@@ -464,6 +486,9 @@ def identify(data: ForceMap, model: str = "force_balance", powers=(1, 3), *,
                           "geometry (check rest length and diameters)")
     solver, low, high = problem.solver()
     z, c, status = _polish(problem, solver, low, high, z0, c0, powers)
+    if status not in CONVERGED_STATUSES:
+        raise NoSolutionError(f"{data.source}: the {structure_name(model, powers)} fit did not "
+                              f"converge (IPOPT {status}); its parameters are not reported")
     return _result(problem, z, c, powers, status, time.perf_counter() - started, n_grid)
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import NoSolutionError
+from ..errors import InputError, NoSolutionError
 from . import plots, studies
 from .metrics import summary
 from .structure_search import search_table
@@ -91,6 +91,17 @@ def markdown_table(frame: pd.DataFrame, columns=None, digits: int = 4) -> str:
     return "\n".join(lines)
 
 
+def check_out_dir(out_dir, field: str = "out_dir") -> Path:
+    """out_dir as a Path, refused when it exists as a file: the report writes several files into it.
+
+    The CLI calls this before it fits anything, so that a wrong --out costs no work.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(field, str(out_dir), "a folder for the report (this is a file)")
+    return out
+
+
 def write_report(out_dir, p, *, model="force_balance", pressures=None, data=None,
                  identification=None, search=None, include_studies=True,
                  include_arm=False) -> Report:
@@ -100,7 +111,7 @@ def write_report(out_dir, p, *, model="force_balance", pressures=None, data=None
     structure-search results (pamarm.pam.structure_search) to tabulate and plot;
     include_arm: append the seed arm's experiments (pamarm.arm.report) under out_dir/arm.
     """
-    out = Path(out_dir)
+    out = check_out_dir(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if pressures is None:
         pressures = SEED_TEST_PRESSURES if data is None else _spread(data.pressures, 8)

@@ -10,10 +10,10 @@ import time
 
 import pandas as pd
 
-from ..errors import PamarmError
+from ..errors import NoSolutionError, PamarmError
 from .force_map import ForceMap
-from .identification import (Identification, _grid_stage, _polish, _problem, _result,
-                             all_structures, structure_name)
+from .identification import (CONVERGED_STATUSES, Identification, _grid_stage, _polish, _problem,
+                             _result, all_structures, structure_name)
 from .parameters import PamParameters
 
 
@@ -21,7 +21,8 @@ def search_structures(data: ForceMap, structures=None, *, base: PamParameters | 
                       fitted=None, thickness_term: bool | None = None) -> list:
     """Fit every force-balance structure (default: all 16 with the linear term, seed Fig. 2.10).
 
-    Returns Identification results ranked by Delta (Seed Eq. 2.14), then number of terms.
+    Returns Identification results ranked by Delta (Seed Eq. 2.14), then number of terms;
+    a structure whose fit did not converge keeps its IPOPT status and is ranked last.
     """
     structures = all_structures() if structures is None else [tuple(s) for s in structures]
     started = time.perf_counter()
@@ -39,12 +40,17 @@ def search_structures(data: ForceMap, structures=None, *, base: PamParameters | 
         z, c, status = _polish(problem, solver, low, high, z0, c0, powers)
         seconds = grid_seconds + time.perf_counter() - began
         results.append(_result(problem, z, c, powers, status, seconds, n_grid))
+    if not any(r.status in CONVERGED_STATUSES for r in results):
+        raise NoSolutionError(f"{data.source}: no structure's fit converged (IPOPT "
+                              f"{', '.join(sorted({r.status for r in results}))})")
     return rank(results)
 
 
 def rank(results) -> list:
-    """Order results by Delta, then by number of terms (fewer first)."""
-    return sorted(results, key=lambda r: (round(r.errors.delta_percent, 6), r.n_terms))
+    """Order results by Delta, then by number of terms (fewer first); fits that did not
+    converge come after every converged one, so the first result is always a converged fit."""
+    return sorted(results, key=lambda r: (r.status not in CONVERGED_STATUSES,
+                                          round(r.errors.delta_percent, 6), r.n_terms))
 
 
 def search_table(results) -> pd.DataFrame:

@@ -17,10 +17,10 @@ def test_build_then_check_a_folder(tmp_path, capsys):
     assert main(["fmu", "build", "pam_actuator", "--fmi", "3", "--out", str(tmp_path),
                  "--param", "model=gaylord", "--json"]) == 0
     built = json.loads(capsys.readouterr().out)
-    assert (tmp_path / "pam_actuator_model_gaylord.fmu").exists()
-    assert built["pam_actuator"].endswith("pam_actuator_model_gaylord.fmu")
+    assert (tmp_path / "pam_actuator_model_gaylord-fmi3.fmu").exists()
+    assert built["pam_actuator"].endswith("pam_actuator_model_gaylord-fmi3.fmu")
     assert main(["fmu", "check", str(tmp_path), "--json"]) == 0
-    assert json.loads(capsys.readouterr().out) == {"pam_actuator_model_gaylord.fmu": []}
+    assert json.loads(capsys.readouterr().out) == {"pam_actuator_model_gaylord-fmi3.fmu": []}
 
 
 def test_unknown_component_is_a_one_line_error(capsys):

@@ -24,7 +24,7 @@ static void log_fmi2(Instance *inst, Status status, const char *category, const 
 static fmi2Status enter(fmi2Component c, const char *function, int modes, int me, int cs)
 {
     Instance *inst = c;
-    if (!inst) return fmi2Error;
+    if (!model_is_instance(inst)) return fmi2Error;   /* NULL or freed: nothing to log to */
     if ((inst->interface == INTERFACE_ME && !me) || (inst->interface == INTERFACE_CS && !cs)) {
         model_error(inst, "%s: %s is not available for %s", inst->instance_name, function,
                     inst->interface == INTERFACE_ME ? "Model Exchange" : "Co-Simulation");
@@ -107,10 +107,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     return model_instantiate(name, fmuType == fmi2ModelExchange ? INTERFACE_ME : INTERFACE_CS,
-                             alloc, dealloc, log_fmi2, functions->componentEnvironment,
+                             "Real", alloc, dealloc, log_fmi2, functions->componentEnvironment,
                              (void *)functions->logger, loggingOn);
 }
 
+/* A second free of the same instance is ignored (model_free): undefined by FMI 2.0. */
 void fmi2FreeInstance(fmi2Component c) { model_free(c); }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
@@ -186,23 +187,24 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     return fmi2OK;
 }
 
-/* The FMUs have Real variables only. */
-#define NO_VARIABLES(function, type, kind)                                                   \
+/* The FMUs have Real variables only: for the other types only empty calls succeed. */
+#define NO_VARIABLES(function, type, type_name, kind)                                        \
     fmi2Status function(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, type value[]) \
     {                                                                                       \
         ENTER(kind, 1, 1);                                                                  \
         (void)vr;                                                                           \
         (void)value;                                                                        \
-        REQUIRE(nvr == 0, "%s: the FMU has no variables of this type", ((Instance *)c)->instance_name); \
+        REQUIRE(nvr == 0, "%s: %s: the FMU has no " type_name " variables, only Real",        \
+                ((Instance *)c)->instance_name, #function);                                 \
         return fmi2OK;                                                                      \
     }
 
-NO_VARIABLES(fmi2GetInteger, fmi2Integer, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi2GetBoolean, fmi2Boolean, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi2GetString, fmi2String, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi2SetInteger, const fmi2Integer, SETTABLE)
-NO_VARIABLES(fmi2SetBoolean, const fmi2Boolean, SETTABLE)
-NO_VARIABLES(fmi2SetString, const fmi2String, SETTABLE)
+NO_VARIABLES(fmi2GetInteger, fmi2Integer, "Integer", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi2GetBoolean, fmi2Boolean, "Boolean", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi2GetString, fmi2String, "String", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi2SetInteger, const fmi2Integer, "Integer", SETTABLE)
+NO_VARIABLES(fmi2SetBoolean, const fmi2Boolean, "Boolean", SETTABLE)
+NO_VARIABLES(fmi2SetString, const fmi2String, "String", SETTABLE)
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {

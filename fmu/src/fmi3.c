@@ -24,7 +24,7 @@ static void log_fmi3(Instance *inst, Status status, const char *category, const 
 static fmi3Status enter(fmi3Instance instance, const char *function, int modes, int me, int cs)
 {
     Instance *inst = instance;
-    if (!inst) return fmi3Error;
+    if (!model_is_instance(inst)) return fmi3Error;   /* NULL or freed: nothing to log to */
     if ((inst->interface == INTERFACE_ME && !me) || (inst->interface == INTERFACE_CS && !cs)) {
         model_error(inst, "%s: %s is not available for %s", inst->instance_name, function,
                     inst->interface == INTERFACE_ME ? "Model Exchange" : "Co-Simulation");
@@ -88,7 +88,7 @@ static fmi3Instance instantiate(fmi3String instanceName, fmi3String instantiatio
                                    "fmi3Instantiate: the instantiationToken does not match this FMU");
         return NULL;
     }
-    return model_instantiate(instanceName, interface, calloc, free, log_fmi3, environment,
+    return model_instantiate(instanceName, interface, "Float64", calloc, free, log_fmi3, environment,
                              (void *)logMessage, loggingOn);
 }
 
@@ -133,6 +133,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
     return NULL;
 }
 
+/* A second free of the same instance is ignored (model_free): undefined by FMI 3.0. */
 void fmi3FreeInstance(fmi3Instance instance) { model_free(instance); }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined,
@@ -215,39 +216,40 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
     return fmi3OK;
 }
 
-/* Variable types the FMUs do not have: only empty calls succeed. */
-#define NO_VARIABLES(function, type, modes)                                                   \
+/* Variable types the FMUs do not have (they have Float64 only): only empty calls succeed. */
+#define NO_VARIABLES(function, type, type_name, modes)                                        \
     fmi3Status function(fmi3Instance instance, const fmi3ValueReference valueReferences[],      \
                         size_t nValueReferences, type values[], size_t nValues)                 \
     {                                                                                         \
         ENTER(modes, 1, 1);                                                                   \
         (void)valueReferences, (void)values, (void)nValues;                                   \
-        REQUIRE(nValueReferences == 0, "%s: the FMU has no variables of this type", NAME);    \
+        REQUIRE(nValueReferences == 0, "%s: %s: the FMU has no " type_name " variables, only Float64", \
+                NAME, #function);                                                             \
         return fmi3OK;                                                                        \
     }
 
-NO_VARIABLES(fmi3GetFloat32, fmi3Float32, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi3GetInt8, fmi3Int8, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi3GetUInt8, fmi3UInt8, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi3GetInt16, fmi3Int16, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi3GetUInt16, fmi3UInt16, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi3GetInt32, fmi3Int32, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi3GetUInt32, fmi3UInt32, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi3GetInt64, fmi3Int64, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi3GetUInt64, fmi3UInt64, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi3GetBoolean, fmi3Boolean, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi3GetString, fmi3String, AFTER_INSTANTIATION)
-NO_VARIABLES(fmi3SetFloat32, const fmi3Float32, SETTABLE)
-NO_VARIABLES(fmi3SetInt8, const fmi3Int8, SETTABLE)
-NO_VARIABLES(fmi3SetUInt8, const fmi3UInt8, SETTABLE)
-NO_VARIABLES(fmi3SetInt16, const fmi3Int16, SETTABLE)
-NO_VARIABLES(fmi3SetUInt16, const fmi3UInt16, SETTABLE)
-NO_VARIABLES(fmi3SetInt32, const fmi3Int32, SETTABLE)
-NO_VARIABLES(fmi3SetUInt32, const fmi3UInt32, SETTABLE)
-NO_VARIABLES(fmi3SetInt64, const fmi3Int64, SETTABLE)
-NO_VARIABLES(fmi3SetUInt64, const fmi3UInt64, SETTABLE)
-NO_VARIABLES(fmi3SetBoolean, const fmi3Boolean, SETTABLE)
-NO_VARIABLES(fmi3SetString, const fmi3String, SETTABLE)
+NO_VARIABLES(fmi3GetFloat32, fmi3Float32, "Float32", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi3GetInt8, fmi3Int8, "Int8", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi3GetUInt8, fmi3UInt8, "UInt8", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi3GetInt16, fmi3Int16, "Int16", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi3GetUInt16, fmi3UInt16, "UInt16", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi3GetInt32, fmi3Int32, "Int32", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi3GetUInt32, fmi3UInt32, "UInt32", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi3GetInt64, fmi3Int64, "Int64", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi3GetUInt64, fmi3UInt64, "UInt64", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi3GetBoolean, fmi3Boolean, "Boolean", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi3GetString, fmi3String, "String", AFTER_INSTANTIATION)
+NO_VARIABLES(fmi3SetFloat32, const fmi3Float32, "Float32", SETTABLE)
+NO_VARIABLES(fmi3SetInt8, const fmi3Int8, "Int8", SETTABLE)
+NO_VARIABLES(fmi3SetUInt8, const fmi3UInt8, "UInt8", SETTABLE)
+NO_VARIABLES(fmi3SetInt16, const fmi3Int16, "Int16", SETTABLE)
+NO_VARIABLES(fmi3SetUInt16, const fmi3UInt16, "UInt16", SETTABLE)
+NO_VARIABLES(fmi3SetInt32, const fmi3Int32, "Int32", SETTABLE)
+NO_VARIABLES(fmi3SetUInt32, const fmi3UInt32, "UInt32", SETTABLE)
+NO_VARIABLES(fmi3SetInt64, const fmi3Int64, "Int64", SETTABLE)
+NO_VARIABLES(fmi3SetUInt64, const fmi3UInt64, "UInt64", SETTABLE)
+NO_VARIABLES(fmi3SetBoolean, const fmi3Boolean, "Boolean", SETTABLE)
+NO_VARIABLES(fmi3SetString, const fmi3String, "String", SETTABLE)
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                          size_t nValueReferences, size_t valueSizes[], fmi3Binary values[], size_t nValues)

@@ -162,14 +162,16 @@ static Solver *new_solver(Instance *inst)
     return solver_new(&model);
 }
 
-Instance *model_instantiate(const char *instance_name, Interface interface,
+Instance *model_instantiate(const char *instance_name, Interface interface, const char *real_type,
                             void *(*alloc)(size_t, size_t), void (*dealloc)(void *),
                             LogFunction log, void *environment, void *logger, int logging_on)
 {
     const ModelInfo *info = &pamarm_model_info;
     Instance *inst = alloc(1, sizeof(Instance));
     if (!inst) return NULL;
+    inst->magic = INSTANCE_MAGIC;
     inst->info = info;
+    inst->real_type = real_type;
     inst->interface = interface;
     inst->alloc = alloc;
     inst->dealloc = dealloc;
@@ -209,9 +211,15 @@ Instance *model_instantiate(const char *instance_name, Interface interface,
     return inst;
 }
 
+int model_is_instance(const Instance *inst)
+{
+    return inst && inst->magic == INSTANCE_MAGIC;
+}
+
 void model_free(Instance *inst)
 {
-    if (!inst) return;
+    if (!model_is_instance(inst)) return;
+    inst->magic = 0;
     void (*dealloc)(void *) = inst->dealloc;
     if (inst->solver) solver_free(inst->solver);
     dealloc(inst->w);
@@ -239,14 +247,22 @@ void model_reset(Instance *inst)
     solver_restart(inst->solver);
 }
 
-static Status check_range(Instance *inst, const char *name, double value, double min, double max)
+/* Refuse a value that is not finite or outside [min, max] (-HUGE_VAL/HUGE_VAL: unbounded),
+ * naming the variable with its kind ("input"), its FMI type, its unit ("" when dimensionless)
+ * and the valid range: "arm: Real input p[1]=1e+12 Pa is above its maximum 722325 Pa (valid
+ * range [0, 722325] Pa)". */
+static Status check_range(Instance *inst, const char *kind, const char *name, const char *unit,
+                          double value, double min, double max)
 {
+    const char *space = *unit ? " " : "";
     if (!isfinite(value))
-        return model_error(inst, "%s: %s=%g is not a finite number", inst->instance_name, name, value);
-    if (value < min)
-        return model_error(inst, "%s: %s=%g is below its minimum %g", inst->instance_name, name, value, min);
-    if (value > max)
-        return model_error(inst, "%s: %s=%g is above its maximum %g", inst->instance_name, name, value, max);
+        return model_error(inst, "%s: %s %s %s=%g is not a finite number", inst->instance_name,
+                           inst->real_type, kind, name, value);
+    if (value < min || value > max)
+        return model_error(inst, "%s: %s %s %s=%g%s%s is %s its %s %g%s%s (valid range [%g, %g]%s%s)",
+                           inst->instance_name, inst->real_type, kind, name, value, space, unit,
+                           value < min ? "below" : "above", value < min ? "minimum" : "maximum",
+                           value < min ? min : max, space, unit, min, max, space, unit);
     return STATUS_OK;
 }
 
@@ -258,31 +274,36 @@ Status model_set_float64(Instance *inst, unsigned vr, double value)
     if (vr >= VR_X(info) && vr < VR_DX(info)) {
         unsigned i = vr - VR_X(info);
         if (!before_init)
-            return model_error(inst, "%s: state %s can only be set before initialization ends",
-                               inst->instance_name, info->x_names[i]);
-        if ((status = check_range(inst, info->x_names[i], value, -HUGE_VAL, HUGE_VAL))) return status;
+            return model_error(inst, "%s: %s state %s can only be set before initialization ends",
+                               inst->instance_name, inst->real_type, info->x_names[i]);
+        if ((status = check_range(inst, "state", info->x_names[i], "", value, -HUGE_VAL, HUGE_VAL)))
+            return status;
         inst->x[i] = value;
     } else if (vr >= VR_U(info) && vr < VR_Y(info)) {
         unsigned i = vr - VR_U(info);
-        if ((status = check_range(inst, info->u_names[i], value, info->u_min[i], info->u_max[i])))
+        if ((status = check_range(inst, "input", info->u_names[i], info->u_units[i], value,
+                                  info->u_min[i], info->u_max[i])))
             return status;
         inst->u[i] = value;
     } else if (vr >= VR_P(info) && vr < VR_TOL(info)) {
         unsigned i = vr - VR_P(info);
         if (!before_init)
-            return model_error(inst, "%s: parameter %s is fixed after initialization",
-                               inst->instance_name, info->p_names[i]);
-        if ((status = check_range(inst, info->p_names[i], value, info->p_min[i], info->p_max[i])))
+            return model_error(inst, "%s: %s parameter %s is fixed after initialization",
+                               inst->instance_name, inst->real_type, info->p_names[i]);
+        if ((status = check_range(inst, "parameter", info->p_names[i], info->p_units[i], value,
+                                  info->p_min[i], info->p_max[i])))
             return status;
         inst->p[i] = value;
     } else if (vr == VR_TOL(info)) {
         if (!before_init)
-            return model_error(inst, "%s: tolerance is fixed after initialization", inst->instance_name);
-        if ((status = check_range(inst, "tolerance", value, 1e-15, 1.0))) return status;
+            return model_error(inst, "%s: %s parameter solver_tolerance is fixed after initialization",
+                               inst->instance_name, inst->real_type);
+        if ((status = check_range(inst, "parameter", "solver_tolerance", "", value, 1e-15, 1.0)))
+            return status;
         inst->tolerance = value;
     } else {
-        return model_error(inst, "%s: value reference %u is not a settable Float64 variable",
-                           inst->instance_name, vr);
+        return model_error(inst, "%s: value reference %u is not a settable %s variable",
+                           inst->instance_name, vr, inst->real_type);
     }
     inst->dirty = STALE_ALL;
     return STATUS_OK;
@@ -309,7 +330,8 @@ Status model_get_float64(Instance *inst, unsigned vr, double *value)
 {
     const ModelInfo *info = inst->info;
     if (vr >= VR_END(info))
-        return model_error(inst, "%s: value reference %u does not exist", inst->instance_name, vr);
+        return model_error(inst, "%s: value reference %u is not a %s variable of this FMU",
+                           inst->instance_name, vr, inst->real_type);
     if (vr >= VR_DX(info) && vr < VR_U(info)) {
         Status status = model_update(inst);
         if (status) return status;
@@ -446,9 +468,12 @@ Status model_adjoint_derivative(Instance *inst, const unsigned *unknowns, size_t
 Status model_do_step(Instance *inst, double t, double h)
 {
     const double eps = 1e-12 * fmax(1.0, fabs(t));
-    if (!isfinite(t) || !isfinite(h) || h < 0.0)
-        return model_error(inst, "%s: communication point %g and step %g must be finite, step >= 0",
+    if (!isfinite(t) || !isfinite(h))
+        return model_error(inst, "%s: communication point %g and step size %g must be finite",
                            inst->instance_name, t, h);
+    if (!(h >= MIN_COMMUNICATION_STEP))
+        return model_error(inst, "%s: communication step size %g s is below the minimum %g s "
+                           "(it must be > 0)", inst->instance_name, h, MIN_COMMUNICATION_STEP);
     if (fabs(t - inst->time) > 1e3 * eps)
         return model_error(inst, "%s: communication point %g differs from the FMU time %g",
                            inst->instance_name, t, inst->time);

@@ -33,6 +33,7 @@ typedef struct {
     int affine;                   /* 1 when x' = A(u, p) x + b(u, p) (dx'/dx free of x) */
     const double *u_min, *u_max, *p_min, *p_max;   /* -HUGE_VAL/HUGE_VAL where unbounded */
     const char *const *x_names, *const *u_names, *const *y_names, *const *p_names;
+    const char *const *u_units, *const *p_units;   /* SI units of inputs and parameters */
     const char *const *check_messages;
     double default_tolerance;
     ModelFunction ode;            /* (x, u, p) -> x'                                  */
@@ -68,6 +69,15 @@ enum { STALE_CHECKS = 1, STALE_OUTPUTS = 2, STALE_DERIVATIVES = 4, STALE_ALL = 7
 
 typedef void (*LogFunction)(Instance *inst, Status status, const char *category, const char *message);
 
+/* Instance.magic of a live instance; model_free clears it, so that a second free of the same
+ * instance (undefined behaviour by FMI 2 and FMI 3) is detected and ignored instead of freeing
+ * the memory twice, as long as the importer's allocator has not handed that memory out again. */
+#define INSTANCE_MAGIC 0x50414d49u /* "PAMI" */
+
+/* The smallest communication step size doStep takes (s): a step of h <= 0 or h below it is an
+ * Error (the solver's internal steps could not resolve it against the time's rounding). */
+#define MIN_COMMUNICATION_STEP 1e-14
+
 /* The state that getFMUState/setFMUState save and restore (also the serialized form). */
 typedef struct {
     double time, stop_time, tolerance;
@@ -77,7 +87,10 @@ typedef struct {
 } Snapshot;
 
 struct Instance {
+    unsigned magic;               /* INSTANCE_MAGIC while the instance lives */
     const ModelInfo *info;
+    const char *real_type;        /* the FMI name of the model's variable type in messages:
+                                     "Real" (FMI 2) or "Float64" (FMI 3) */
     Interface interface;
     Mode mode;
     const char *instance_name;
@@ -101,9 +114,12 @@ struct Instance {
     void (*dealloc)(void *pointer);
 };
 
-Instance *model_instantiate(const char *instance_name, Interface interface,
+Instance *model_instantiate(const char *instance_name, Interface interface, const char *real_type,
                             void *(*alloc)(size_t, size_t), void (*dealloc)(void *),
                             LogFunction log, void *environment, void *logger, int logging_on);
+/* Whether inst is a live instance of model_instantiate (not NULL, not freed). */
+int model_is_instance(const Instance *inst);
+/* Free the instance; a NULL or an already freed instance is ignored (INSTANCE_MAGIC). */
 void model_free(Instance *inst);
 void model_reset(Instance *inst);
 
@@ -113,7 +129,8 @@ void model_log_call(Instance *inst, const char *format, ...) __attribute__((form
 /* Name of a mode for messages ("Step Mode"), as the FMI standards call it. */
 const char *model_mode_name(Mode mode);
 
-/* Set/get by value reference; setting checks the mode, finiteness and min/max. */
+/* Set/get by value reference; setting checks the mode, finiteness and min/max, and a refusal
+ * names the variable, its FMI type (Instance.real_type) and its valid range. */
 Status model_set_float64(Instance *inst, unsigned vr, double value);
 Status model_get_float64(Instance *inst, unsigned vr, double *value);
 /* Input derivatives (FMI 2 fmi2SetRealInputDerivatives, order 1): u(t) = u + du (t - time)

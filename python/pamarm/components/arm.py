@@ -12,6 +12,7 @@ import casadi as ca
 
 from ..arm.build import ArmBuild
 from ..arm.description import PAMS_PER_SECTION
+from ..arm.statics import P_MAX_GAUGE
 from ..errors import InputError
 from ..pam.geometry import braid_length, internal_volume
 from ..units import P_ATM
@@ -20,6 +21,10 @@ from .base import Component, Variable, register
 
 DEFAULT_PRESSURES = (150e3, 50e3, 50e3)
 """Gauge start pressures of the three PAMs of every section (Pa): the default scenario bends."""
+
+MAX_PRESSURE = P_ATM + P_MAX_GAUGE
+"""Highest absolute PAM pressure (Pa) the arm takes: the seed tests its PAMs up to 621 kPa
+gauge (pamarm.arm.statics.P_MAX_GAUGE); the force laws are not known above."""
 
 SOLVER_TOLERANCE = 1e-5
 """Default solver_tolerance of the arm FMUs. Measured on the default scenario (2 s) against
@@ -65,7 +70,8 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
 
     pressures = [P_ATM + DEFAULT_PRESSURES[k % PAMS_PER_SECTION] for k in range(n_q)]
     inputs = [Variable(f"p[{k + 1}]", "Pa", f"absolute pressure in {pam_of_section(k)}",
-                       pressures[k], min=0.0, display_unit="kPa") for k in range(n_q)]
+                       pressures[k], min=0.0, max=MAX_PRESSURE, display_unit="kPa")
+              for k in range(n_q)]
     inputs.append(Variable("payload_mass", "kg", "tip payload mass", description.payload_mass,
                            min=0.0, display_unit="g"))
     section_outputs = (

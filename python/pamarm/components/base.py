@@ -7,6 +7,7 @@ keywords; everything numeric that may change after the build is a parameter.
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass, field
 
@@ -204,6 +205,12 @@ class Component:
 COMPONENT_MODULES = ["pam_actuator", "arm", "pneumatics"]
 """Modules of this package that register component factories; missing ones are skipped."""
 
+COUNT_KEYWORDS = frozenset({"n_sections"})
+"""Factory keywords that count things and must be integers. Every other number a factory
+takes is a float: pamarm.fmu.build turns an int given for one (`--param pressure=653325`)
+into a float, so that it names the same FMU as the float that a unit conversion gives
+('653.325kPa'). Known here, without importing the factories, so a cache hit stays cheap."""
+
 _FACTORIES: dict = {}
 
 
@@ -228,8 +235,17 @@ def component_registry() -> dict:
 
 
 def create_component(name: str, **params) -> Component:
-    """Build the named component; unknown names raise InputError listing the known ones."""
+    """Build the named component; unknown names and unknown keywords raise InputError listing
+    the known ones (factories taking **keywords check theirs themselves)."""
     registry = component_registry()
     if name not in registry:
         raise InputError("component", name, f"one of {sorted(registry)}")
-    return registry[name](**params)
+    factory = registry[name]
+    signature = inspect.signature(factory).parameters.values()
+    if all(p.kind != p.VAR_KEYWORD for p in signature):
+        known = sorted(p.name for p in signature)
+        for key, value in params.items():
+            if key not in known:
+                raise InputError(key, value, f"a build keyword of {name}: one of {known}"
+                                 if known else f"no value: {name} takes no build keywords")
+    return factory(**params)

@@ -11,7 +11,7 @@ import dataclasses
 
 import casadi as ca
 
-from ..errors import InputError
+from ..errors import InputError, require_finite
 from ..pam.geometry import length_limits
 from ..pam.presets import load_preset
 from ..pneumatics.chamber import ChamberParameters, chamber_volume, chamber_volume_rate
@@ -58,6 +58,10 @@ def _finite(expression):
 _PRESSURE = dict(unit="Pa", display_unit="kPa")
 DEFAULT_SUPPLY_PRESSURE = P_ATM + 0.55e6
 """Absolute pressure (Pa) of a regulated supply built without one (550 kPa gauge)."""
+MAX_PORT_PRESSURE = P_ATM + 1.0e6
+"""Highest absolute pressure (Pa) at a valve port and of a regulated supply: the 0-10 bar
+gauge operating range of the MPYE-class valve modelled (Festo MPYE data sheet). Above it the
+ISO 6358 flows would be extrapolated silently (a supply at 1e12 Pa: 3490 kg/s)."""
 _MASS = dict(unit="kg", display_unit="g")
 _NORMAL_VOLUME = "air drawn as normal volume (DIN 1343: 0 degC, 101325 Pa)"
 
@@ -65,7 +69,7 @@ _NORMAL_VOLUME = "air drawn as normal volume (DIN 1343: 0 degC, 101325 Pa)"
 def regulated_supply_component(supply: RegulatedSupply = RegulatedSupply()) -> Component:
     """An ideal pressure regulator: p = p_set at any flow; integrates the air delivered."""
     parameters = [Variable("p_set", description="regulated absolute pressure",
-                           start=supply.pressure, min=0.0, **_PRESSURE)]
+                           start=supply.pressure, min=P_ATM, max=MAX_PORT_PRESSURE, **_PRESSURE)]
     inputs = [Variable("m_flow", "kg/s", "mass flow drawn from the supply", 0.0)]
     states = [Variable("delivered_mass", description="air mass delivered", start=0.0, **_MASS)]
     outputs = [Variable("p", description="supply absolute pressure", start=supply.pressure,
@@ -157,9 +161,9 @@ def proportional_valve_component(valve: ValveParameters | None = None) -> Compon
     inputs = [Variable("u", "1", "spool command: +1 supply -> chamber, -1 chamber -> exhaust",
                        0.0, min=-1.0, max=1.0),
               Variable("p_supply", description="supply absolute pressure",
-                       start=DEFAULT_SUPPLY_PRESSURE, min=0.0, **_PRESSURE),
+                       start=DEFAULT_SUPPLY_PRESSURE, min=0.0, max=MAX_PORT_PRESSURE, **_PRESSURE),
               Variable("p_chamber", description="chamber absolute pressure", start=P_ATM,
-                       min=0.0, **_PRESSURE)]
+                       min=0.0, max=MAX_PORT_PRESSURE, **_PRESSURE)]
     states = [Variable("spool", "1", "normalized spool position", 0.0, min=-1.0, max=1.0)]
     outputs = [Variable("m_flow_supply", "kg/s", "mass flow drawn from the supply port", 0.0),
                Variable("m_flow_chamber", "kg/s", "net mass flow into the chamber port", 0.0),
@@ -246,7 +250,12 @@ def chamber_component(chamber: ChamberParameters) -> Component:
 
 @register("regulated_supply")
 def _regulated_supply(pressure=DEFAULT_SUPPLY_PRESSURE):
-    """Factory: regulated supply at an absolute pressure (Pa)."""
+    """Factory: regulated supply at an absolute pressure (Pa) from the atmosphere to
+    MAX_PORT_PRESSURE: a supply below the atmosphere is a gauge pressure written as absolute."""
+    if not P_ATM <= require_finite("pressure", pressure) <= MAX_PORT_PRESSURE:
+        raise InputError("pressure", pressure,
+                         f"an absolute supply pressure in [{P_ATM:g}, {MAX_PORT_PRESSURE:g}] Pa "
+                         "(from the atmosphere to the valve's 10 bar gauge)")
     return regulated_supply_component(RegulatedSupply(pressure=pressure))
 
 

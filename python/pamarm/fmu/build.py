@@ -30,7 +30,7 @@ from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
 
-from ..components.base import COMPONENT_MODULES, create_component
+from ..components.base import COMPONENT_MODULES, COUNT_KEYWORDS, create_component
 from ..errors import InputError, PamarmError
 from ..resources import c_layer, cache_dir
 from .codegen import dependencies, write_model_sources
@@ -161,16 +161,19 @@ def _generator_version() -> str:
     return digest.hexdigest()
 
 
-def _normalized(value):
-    """A build keyword as the cache key and the factory see it. Floats are rounded to 15
-    significant digits, so the spellings of one value give one FMU despite the last-bit
-    differences of their unit conversions (4.1 bar is 409999.99999999994 Pa, 0.41 MPa is
-    410000.0 Pa); ints stay ints, since a factory may tell them from floats (n_sections
-    must be an integer)."""
+def _normalized(key: str, value):
+    """A build keyword as the cache key and the factory see it, so that the spellings of one
+    value give one FMU (one cache entry, one GUID). Floats are rounded to 15 significant
+    digits, despite the last-bit differences of their unit conversions (4.1 bar is
+    409999.99999999994 Pa, 0.41 MPa is 410000.0 Pa); an int becomes a float (653325 and
+    '653.325kPa' are one pressure) unless the keyword counts things (COUNT_KEYWORDS:
+    n_sections must be an integer, and a factory refuses 3.0 for it)."""
+    if isinstance(value, int) and not isinstance(value, bool) and key not in COUNT_KEYWORDS:
+        value = float(value)
     if isinstance(value, float):
         return float(f"{value:.15g}")
     if isinstance(value, (list, tuple)):
-        return type(value)(_normalized(item) for item in value)
+        return type(value)(_normalized(key, item) for item in value)
     return value
 
 
@@ -232,23 +235,33 @@ def _model_identifier(name: str, params: dict) -> str:
     return "".join(c if c.isalnum() else "_" for c in "_".join(str(p) for p in parts))
 
 
+def fmu_file_name(identifier: str, fmi_version: int) -> str:
+    """The .fmu file name of a build: the model identifier, with "-fmi3" for FMI 3, so that
+    the FMI 2 and FMI 3 builds of one component can share an output folder."""
+    return f"{identifier}{'-fmi3' if fmi_version == 3 else ''}.fmu"
+
+
 def build_fmu(component_name: str, fmi_version: int = 2, out_dir=None, **params) -> Path:
     """Build (or reuse from the cache) the FMU of a registered component; return its path.
 
     fmi_version 2 or 3; params go to the component factory (preset=..., model=...,
-    n_sections=...), floats rounded to 15 significant digits (_normalized). With out_dir the
-    .fmu is copied there; otherwise the cached file is returned. The FMU holds ME and CS,
-    binaries for this platform, sources/ and buildDescription.xml. A cached FMU is found
-    from its key alone: the component is created and its code generated only on a miss.
+    n_sections=...), normalized first (_normalized: floats rounded to 15 significant digits,
+    ints of non-count keywords as floats). With out_dir (a folder, created if missing) the
+    .fmu is copied there as fmu_file_name(); otherwise the cached file is returned. The FMU
+    holds ME and CS, binaries for this platform, sources/ and buildDescription.xml. A cached
+    FMU is found from its key alone: the component is created and its code generated only on
+    a miss.
     """
     if fmi_version not in PLATFORM:
         raise InputError("fmi_version", fmi_version, "2 or 3")
-    keywords = {name: _normalized(value) for name, value in params.items()}
+    if out_dir is not None and Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise InputError("out_dir", str(out_dir), "a folder (this is an existing file)")
+    keywords = {name: _normalized(name, value) for name, value in params.items()}
     identifier = _model_identifier(component_name, keywords)
     key = _cache_key(component_name, fmi_version, keywords)
     cache = cache_dir("fmu")
     target_dir = cache / f"{identifier}-fmi{fmi_version}-{key[:16]}"
-    fmu_path = target_dir / f"{identifier}.fmu"
+    fmu_path = target_dir / fmu_file_name(identifier, fmi_version)
     if not fmu_path.exists():
         component = create_component(component_name, **keywords)   # unknown names fail here
         with _locked(cache / f".{target_dir.name}.lock"):
@@ -270,7 +283,7 @@ def _assemble(component, keywords, identifier, fmi_version, key, target_dir, fmu
     shared = _shared_sources(fmi_version)
     with tempfile.TemporaryDirectory() as scratch:
         sources = Path(scratch)
-        generated = write_model_sources(component, token, component.tolerance, sources)
+        generated = write_model_sources(component, token, sources)
         for path in shared:
             shutil.copy2(path, sources / path.name)
         c_files = sorted(p.name for p in sources.glob("*.c"))
@@ -284,7 +297,7 @@ def _assemble(component, keywords, identifier, fmi_version, key, target_dir, fmu
         _run([CC, "-shared", "-o", str(library), *map(str, objects), "-lm"], sources)
         compile_seconds = time.perf_counter() - started
         description = model_description(component, fmi_version, identifier, token, c_files,
-                                         dependencies(component), component.tolerance)
+                                         dependencies(component))
         staging = target_dir.with_name(target_dir.name + f".{os.getpid()}.tmp")
         shutil.rmtree(staging, ignore_errors=True)
         staging.mkdir(parents=True)

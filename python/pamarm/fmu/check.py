@@ -6,6 +6,7 @@ messages, for tests, benchmarks and the check.
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 from fmpy import calloc, extract, free, read_model_description, simulate_fmu
@@ -105,9 +106,25 @@ def check_fmu(path, stop_time=None) -> list:
     return problems
 
 
+def _require_fmu_archive(path: Path) -> None:
+    """Refuse a file that is not an FMU archive (a zip holding modelDescription.xml) with
+    one line naming it, before any FMU of the folder is checked."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            archive.getinfo("modelDescription.xml")
+    except (zipfile.BadZipFile, KeyError, OSError):
+        raise InputError("fmu", str(path), "an FMU: a zip archive holding modelDescription.xml") \
+            from None
+
+
 def check_directory(directory) -> dict:
-    """check_fmu for every .fmu in directory: {file name: problems}."""
-    files = sorted(Path(directory).glob("*.fmu"))
+    """check_fmu for every .fmu in directory (or for the one .fmu file it names): {file name:
+    problems}. A file that is no FMU archive raises InputError before anything is checked."""
+    directory = Path(directory)
+    files = [directory] if directory.suffix == ".fmu" and directory.is_file() \
+        else sorted(directory.glob("*.fmu"))
     if not files:
-        raise InputError("directory", str(directory), "a folder with .fmu files")
+        raise InputError("directory", str(directory), "a folder with .fmu files, or a .fmu file")
+    for path in files:
+        _require_fmu_archive(path)
     return {f.name: check_fmu(f) for f in files}

@@ -11,7 +11,10 @@ from ..errors import InputError
 
 
 def _parse_param(text: str):
-    """key=value with value as int, float, bool or string."""
+    """key=value with value as int, float, bool, a quantity converted to SI ('653.325kPa' ->
+    653325.0, units.to_si) or a string."""
+    from ..units import to_si
+
     if "=" not in text:
         raise InputError("--param", text, "key=value")
     key, value = text.split("=", 1)
@@ -22,18 +25,35 @@ def _parse_param(text: str):
             pass
     if value.lower() in ("true", "false"):
         return key, value.lower() == "true"
-    return key, value
+    return key, to_si(value, f"--param {key}")
+
+
+def _as_param_error(error: InputError, given: dict) -> InputError:
+    """A factory's error about one of its keywords, named as the --param the user wrote
+    (factories name a keyword 'pressure' or 'build.n_sections'); other errors unchanged."""
+    key = error.field.removeprefix("build.")
+    if key in given:
+        return InputError(f"--param {key}", given[key], error.expected)
+    return error
 
 
 def _build(args) -> int:
+    from pathlib import Path
+
     from ..components.base import component_registry
     from .build import build_fmu
 
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise InputError("--out", args.out, "a folder (this is an existing file)")
     names = args.names or sorted(component_registry())
     params = dict(_parse_param(p) for p in args.param)
+    given = dict(p.split("=", 1) for p in args.param)   # the values as written, for messages
     built = {}
-    for name in names:
-        built[name] = str(build_fmu(name, fmi_version=args.fmi, out_dir=args.out, **params))
+    try:
+        for name in names:
+            built[name] = str(build_fmu(name, fmi_version=args.fmi, out_dir=args.out, **params))
+    except InputError as error:
+        raise _as_param_error(error, given) from None
     emit(built, args.json, "\n".join(built.values()))
     return 0
 
@@ -57,10 +77,11 @@ def register(subparsers) -> None:
     build.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version")
     build.add_argument("--out", default=".", help="output folder (default: .)")
     build.add_argument("--param", action="append", default=[],
-                       help="factory keyword key=value, e.g. model=force_balance (repeatable)")
+                       help="factory keyword key=value, e.g. model=force_balance or "
+                            "pressure=653.325kPa (units converted to SI; repeatable)")
     build.add_argument("--json", action="store_true", help="print JSON")
     build.set_defaults(run=_build)
     check = commands.add_parser("check", help="validate and smoke-run every .fmu in a folder")
-    check.add_argument("directory")
+    check.add_argument("directory", help="a folder of .fmu files, or one .fmu file")
     check.add_argument("--json", action="store_true", help="print JSON")
     check.set_defaults(run=_check)

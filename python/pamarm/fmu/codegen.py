@@ -140,8 +140,14 @@ def nominal(variable) -> float:
     return UNIT_SCALES.get(variable.unit, 1.0)
 
 
-def write_model_sources(component: Component, token: str, tolerance: float, directory) -> dict:
-    """Write the CODE_FILES (CasADi) and model_data.c (ModelInfo) into directory.
+def _message_unit(unit: str) -> str:
+    """A unit as the FMU's error messages print it after a value: "" for dimensionless."""
+    return "" if unit == "1" else unit
+
+
+def write_model_sources(component: Component, token: str, directory) -> dict:
+    """Write the CODE_FILES (CasADi) and model_data.c (ModelInfo) into directory; the default
+    solver_tolerance is the component's (the modelDescription's start value is the same).
 
     Returns {"files": [...], "instructions": n} with the total instruction count of the
     generated functions (a measure of the code size).
@@ -179,6 +185,9 @@ def write_model_sources(component: Component, token: str, tolerance: float, dire
                          ("y", component.outputs), ("p", component.parameters)):
         data.append(_c_array(f"{label}_names", [_c_string(v.name) for v in group],
                              "char *const"))
+    for label, group in (("u", component.inputs), ("p", component.parameters)):
+        data.append(_c_array(f"{label}_units", [_c_string(_message_unit(v.unit)) for v in group],
+                             "char *const"))
     data.append(_c_array("check_messages", [_c_string(m) for m, _ in component.checks],
                          "char *const"))
     data.append(f"""
@@ -186,8 +195,8 @@ const ModelInfo pamarm_model_info = {{
     {_c_string(component.name)}, {_c_string(token)},
     {component.n_x}, {component.n_u}, {component.n_y}, {component.n_p}, {len(component.checks)},
     x_start, u_start, p_start, x_nominal, u_drives_x, {int(affine_in_states(component))}, u_min, u_max, p_min, p_max,
-    x_names, u_names, y_names, p_names, check_messages,
-    {_c_double(tolerance)},
+    x_names, u_names, y_names, p_names, u_units, p_units, check_messages,
+    {_c_double(component.tolerance)},
     pamarm_ode, pamarm_out, pamarm_fwd, pamarm_chk, pamarm_jac,
     {", ".join(n if n in functions else "NULL" for n in OPTIONAL_FUNCTIONS)},
     {sizes[0]}, {sizes[1]}, {sizes[2]}, {sizes[3]}

@@ -52,7 +52,7 @@ def variable_layout(component: Component) -> list:
             vr += 1
     layout.append((vr, "tolerance", Variable(TOLERANCE_NAME, "1",
                                              "relative tolerance of the co-simulation solver",
-                                             1e-6, min=1e-15, max=1.0)))
+                                             component.tolerance, min=1e-15, max=1.0)))
     return layout
 
 
@@ -103,9 +103,10 @@ def _variable_attributes(role: str, variable: Variable, state_ref):
 
 
 def model_description(component: Component, fmi_version: int, model_identifier: str,
-                      token: str, source_files: list, dependencies: list,
-                      tolerance: float) -> str:
-    """The modelDescription.xml text of the component for FMI 2.0 or 3.0."""
+                      token: str, source_files: list, dependencies: list) -> str:
+    """The modelDescription.xml text of the component for FMI 2.0 or 3.0; the solver_tolerance
+    start and the DefaultExperiment tolerance are component.tolerance, as in the binary
+    (pamarm.fmu.codegen.write_model_sources)."""
     layout = variable_layout(component)
     start, stop, step = component.default_experiment
     stamp = datetime.datetime(2025, 1, 1, tzinfo=datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
@@ -136,7 +137,7 @@ def model_description(component: Component, fmi_version: int, model_identifier: 
     lines.append(_unit_definitions(component, layout))
     lines.append('  <LogCategories>\n    <Category name="logStatusError" description="errors"/>\n'
                  '    <Category name="logAll" description="every FMI call"/>\n  </LogCategories>')
-    lines.append(f"  <DefaultExperiment{_attributes(startTime=_number(start), stopTime=_number(stop), tolerance=_number(tolerance), stepSize=_number(step))}/>")
+    lines.append(f"  <DefaultExperiment{_attributes(startTime=_number(start), stopTime=_number(stop), tolerance=_number(component.tolerance), stepSize=_number(step))}/>")
     lines.append("  <ModelVariables>")
     index_of = {}  # value reference -> FMI 2 ScalarVariable index (1-based)
     time = _attributes(name="time", valueReference=0, causality="independent",

@@ -17,7 +17,7 @@ import json
 import os
 import sys
 
-from .errors import PamarmError
+from .errors import InputError, PamarmError
 
 COMMAND_GROUPS = ["pam", "arm", "fmu", "scenarios", "sweep"]
 """Modules pamarm.<name>.cli that register subcommands; missing ones are skipped."""
@@ -31,11 +31,46 @@ def emit(result, as_json: bool, text: str | None = None) -> None:
         print(text if text is not None else json.dumps(result, indent=2, default=float))
 
 
+def refuse_options(args, options, why: str) -> None:
+    """Refuse any of the options that was given although the command would ignore it.
+
+    An option counts as given when its value is neither None nor False (a store_true flag);
+    the error names it and says why: f"no {option} {why}".
+    """
+    for option in options:
+        value = getattr(args, option.lstrip("-").replace("-", "_"))
+        if value is not None and value is not False:
+            raise InputError(option, value, f"no {option} {why}")
+
+
+class HelpWithDefaults(argparse.HelpFormatter):
+    """Help that ends each option's text with its default, unless it has none (None, False)
+    or the text already says it: pass as formatter_class to a command's parser."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if (not action.option_strings or action.default in (None, False, argparse.SUPPRESS)
+                or "default" in text):
+            return text
+        return text + " (default: %(default)s)"
+
+
+class OneLineErrorParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line, like every other pamarm error.
+
+    argparse prints the usage (several lines) before the error; here the error names the
+    command and points at its --help instead. Subcommand parsers inherit the class.
+    """
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The `pamarm` parser with every command group of COMMAND_GROUPS that is installed."""
-    parser = argparse.ArgumentParser(prog="pamarm", description=__doc__.splitlines()[0])
+    parser = OneLineErrorParser(prog="pamarm", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"%(prog)s {_package_version()}")
-    subparsers = parser.add_subparsers(dest="group", required=True)
+    subparsers = parser.add_subparsers(dest="command", required=True)
     for name in COMMAND_GROUPS:
         try:
             module = importlib.import_module(f"pamarm.{name}.cli")

@@ -6,6 +6,7 @@ numpy and the arm's models are imported by the command that runs, not when the p
 built, so that `pamarm --help` answers at once.
 """
 
+from ..cli import HelpWithDefaults, emit, refuse_options
 from ..errors import InputError, require_integer, require_number
 from ..units import parse_quantity
 
@@ -16,6 +17,10 @@ DEFAULT_PLOT_STEPS = 6
 """Pressure steps per section of `plot workspace` when --steps is not given."""
 
 P_UNIT = 1e3
+
+SEED_MAX_PRESSURE_KPA = 621.0
+"""The seed's highest test pressure (90 psi) in kPa, for the help text; the checks use
+pamarm.arm.statics.P_MAX_GAUGE (tests/test_cli_bad_inputs_pam_arm.py keeps them equal)."""
 
 
 def _items(text, field, count=None):
@@ -86,7 +91,7 @@ def _description(args):
     """Arm description from --arm FILE or the seed's default with --sections N."""
     from .description import default_arm, load_arm
     if args.arm:
-        _refuse_options(args, ("--sections",), "beside --arm (the file gives the sections)")
+        refuse_options(args, ("--sections",), "beside --arm (the file gives the sections)")
         description = load_arm(args.arm)
     else:
         sections = DEFAULT_SECTIONS if args.sections is None else args.sections
@@ -109,14 +114,6 @@ def _payload(args, description):
     if mass < 0.0:
         raise InputError("--payload", args.payload, "a mass >= 0")
     return mass
-
-
-def _refuse_options(args, options, why: str) -> None:
-    """Refuse any of the options that was given although the command would ignore it."""
-    for option in options:
-        value = getattr(args, option.lstrip("-").replace("-", "_"))
-        if value is not None:
-            raise InputError(option, value, f"no {option} {why}")
 
 
 def pose_report(description, q) -> dict:
@@ -177,17 +174,16 @@ def _solution_text(report) -> str:
 def _run_pose(args):
     import numpy as np
 
-    from ..cli import emit
     from .statics import target_q
     description = _description(args)
     if args.q is not None:
-        _refuse_options(args, ("--theta", "--phi"), "beside --q (give one or the other)")
+        refuse_options(args, ("--theta", "--phi"), "beside --q (give one or the other)")
         q = _length_changes(args.q, description)
     elif args.theta is not None:
         theta, phi = _angles(args, description.n_sections)
         q = target_q(description, theta, phi)
     else:
-        _refuse_options(args, ("--phi",), "without --theta")
+        refuse_options(args, ("--phi",), "without --theta")
         q = np.zeros(description.n_q)
     report = pose_report(description, q)
     emit(report, args.json, _pose_text(report))
@@ -195,7 +191,6 @@ def _run_pose(args):
 
 
 def _run_statics(args):
-    from ..cli import emit
     from .statics import forward_statics
     description = _description(args)
     pressures = _pressures(args.pressures, "--pressures", description.n_q)
@@ -226,7 +221,6 @@ def _active_pams(text, n_sections):
 
 
 def _run_inverse(args):
-    from ..cli import emit
     from .statics import inverse_statics, single_pam_inverse
     description = _description(args)
     n = description.n_sections
@@ -239,18 +233,18 @@ def _run_inverse(args):
     if args.method == "single":
         if args.theta is None or args.active is None:
             raise InputError("--method", "single", "--theta and --active (PAM 1..3 per section)")
-        _refuse_options(args, ("--tip", "--phi"),
+        refuse_options(args, ("--tip", "--phi"),
                         "with --method single (it takes --theta and --active)")
         theta = _bending_angles(args.theta, "--theta", n)
         active = _active_pams(args.active, n)
         solution = single_pam_inverse(_model(description), theta, active, payload)
     elif args.tip is not None:
-        _refuse_options(args, ("--theta", "--phi", "--active"),
+        refuse_options(args, ("--theta", "--phi", "--active"),
                         "beside --tip (give one or the other)")
         tip = _quantities(args.tip, "length", "--tip", 3)
         solution = inverse_statics(_model(description), tip=tip, payload=payload)
     elif args.theta is not None:
-        _refuse_options(args, ("--active",),
+        refuse_options(args, ("--active",),
                         "with --method min-pressure (only --method single takes it)")
         theta, phi = _angles(args, n)
         solution = inverse_statics(_model(description), theta=theta, phi=phi, payload=payload)
@@ -266,8 +260,9 @@ def _run_inverse(args):
 
 
 def _run_workspace(args):
-    from ..cli import emit
     from .experiments import ossicle_area_ratio
+    refuse_options(args, ("--no-ossicles",), "with workspace (it compares the arm with and "
+                   "without ossicles)")
     description = _description(args)
     loads = _quantities(args.loads, "mass", "--loads")
     for k, (item, load) in enumerate(zip(_items(args.loads, "--loads"), loads)):
@@ -294,15 +289,21 @@ def _run_workspace(args):
 def _run_plot(args):
     import numpy as np
 
-    from ..cli import emit
     from . import plots
     from .statics import forward_statics
     out = plots.check_image_path(args.out, "--out")
+    if args.what == "pressure-angle":
+        refuse_options(args, ("--arm", "--sections", "--no-ossicles", "--payload"),
+                       "with 'pressure-angle' (the seed's one-section arm, with and without "
+                       "ossicles, at the seed's loads)")
+    if args.what == "workspace":
+        refuse_options(args, ("--payload", "--no-ossicles"), "with 'workspace' (it shows 0 g and "
+                       "250 g, with and without ossicles)")
     description = _description(args)
     if args.what != "arm":
-        _refuse_options(args, ("--pressures",), f"with '{args.what}' (only 'arm' takes it)")
+        refuse_options(args, ("--pressures",), f"with '{args.what}' (only 'arm' takes it)")
     if args.what != "workspace":
-        _refuse_options(args, ("--steps",), f"with '{args.what}' (only 'workspace' takes it)")
+        refuse_options(args, ("--steps",), f"with '{args.what}' (only 'workspace' takes it)")
     if args.what == "arm":
         pressures = (_pressures(args.pressures, "--pressures", description.n_q)
                      if args.pressures else np.zeros(description.n_q))
@@ -321,60 +322,81 @@ def _run_plot(args):
     return 0
 
 
-def _common(parser):
+def _common(parser, payload: bool):
+    """Options every arm command shares: the arm, its sections, ossicles, JSON (and payload)."""
     parser.add_argument("--arm", help="arm description TOML file (default: the seed's arm)")
     parser.add_argument("--sections", type=int,
-                        help="number of sections of the default arm (default 3)")
-    parser.add_argument("--no-ossicles", action="store_true", help="remove the ossicles")
-    parser.add_argument("--payload", help="tip payload, e.g. 250g (default: the description's)")
-    parser.add_argument("--json", action="store_true", help="print JSON")
+                        help=f"number of sections of the seed's arm, without --arm "
+                             f"(default: {DEFAULT_SECTIONS})")
+    parser.add_argument("--no-ossicles", action="store_true",
+                        help="remove the ossicle structure from every section")
+    if payload:
+        parser.add_argument("--payload", help="tip payload, e.g. 250g (default: the arm "
+                                              "description's, 0 g for the seed's arm)")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of text")
 
 
 def register(subparsers) -> None:
     """Add the `arm` command group to the pamarm command."""
     arm = subparsers.add_parser("arm", help="arm kinematics, statics, workspace and plots",
                                 description=__doc__.splitlines()[0])
-    commands = arm.add_subparsers(dest="arm_command", required=True)
+    commands = arm.add_subparsers(dest="command", required=True)
 
-    pose = commands.add_parser("pose", help="pose from PAM length changes or angles")
-    _common(pose)
-    pose.add_argument("--q", help="3 N PAM length changes, e.g. -1cm,0,0,... (+ = longer)")
-    pose.add_argument("--theta", help="bending angle per section, e.g. 30deg,0,0")
-    pose.add_argument("--phi", help="bending plane per section (default 0)")
-    pose.set_defaults(run=_run_pose)
+    def command(name, run, help, payload):
+        parser = commands.add_parser(name, help=help, description=help,
+                                     formatter_class=HelpWithDefaults)
+        _common(parser, payload)
+        parser.set_defaults(run=run)
+        return parser
 
-    statics = commands.add_parser("statics", help="equilibrium pose for given pressures")
-    _common(statics)
-    statics.add_argument("--pressures", required=True,
-                         help="3 N gauge pressures, e.g. 300kPa,0,0,0,0,0,0,0,0")
-    statics.set_defaults(run=_run_statics)
+    pressures_help = ("gauge pressures, one per PAM: 3 per section (9 for the seed's 3-section "
+                      f"arm), each in 0..{SEED_MAX_PRESSURE_KPA:g} kPa, e.g. 300kPa,0,0,0,0,0,0,0,0")
 
-    inverse = commands.add_parser("inverse", help="pressures for a target pose")
-    _common(inverse)
-    inverse.add_argument("--theta", help="target bending angle per section")
-    inverse.add_argument("--phi", help="target bending plane per section (default 0)")
-    inverse.add_argument("--tip", help="target tip position x,y,z, e.g. 5cm,0,80cm")
+    pose = command("pose", _run_pose, "pose from PAM length changes or bending angles", False)
+    pose.add_argument("--q", help="PAM length changes, one per PAM: 3 per section (+ = longer), "
+                                  "e.g. -1cm,0,0,0,0,0,0,0,0 (default: all 0, straight)")
+    pose.add_argument("--theta", help="instead of --q: bending angle per section, each in "
+                                      "[0, 180) deg, e.g. 30deg,0,0")
+    pose.add_argument("--phi", help="with --theta: bending plane per section (default: 0 each)")
+
+    statics = command("statics", _run_statics, "equilibrium pose for given pressures", True)
+    statics.add_argument("--pressures", required=True, help=pressures_help)
+
+    inverse = command("inverse", _run_inverse, "pressures for a target pose", True)
+    inverse.add_argument("--theta", help="target bending angle per section, each in "
+                                         "[0, 180) deg, e.g. 30deg,0,0")
+    inverse.add_argument("--phi", help="with --theta: target bending plane per section "
+                                       "(default: 0 each)")
+    inverse.add_argument("--tip", help="instead of --theta: target tip position x,y,z, "
+                                       "e.g. 5cm,0,80cm")
     inverse.add_argument("--method", choices=("min-pressure", "single"), default="min-pressure",
-                         help="minimum-pressure IPOPT (default) or the seed's single-PAM rule")
-    inverse.add_argument("--active", help="with --method single: active PAM (1..3) per section")
+                         help="min-pressure: least total pressure (IPOPT); single: the seed's "
+                              "one-active-PAM rule (Secs. 5.3-5.4)")
+    inverse.add_argument("--active", help="with --method single: the active PAM per section, "
+                                          "numbered 1..3 as in the seed, e.g. 1,2,1")
     inverse.add_argument("--proximal-slope",
                          help="Fig. 6.5 correction: pressure added per N m of load moment "
-                              "above 0.825 in-lb, e.g. 100kPa")
-    inverse.set_defaults(run=_run_inverse)
+                              "above 0.825 in-lb, e.g. 100kPa (default: no correction)")
 
-    workspace = commands.add_parser("workspace", help="27-combination workspace area ratio")
-    _common(workspace)
-    workspace.add_argument("--loads", default="0g,50g,110g,170g,250g", help="tip loads")
-    workspace.add_argument("--steps", type=int, default=8, help="pressure steps per section")
+    workspace = command("workspace", _run_workspace,
+                        "workspace areas with and without ossicles (seed Fig. 6.11)", False)
+    workspace.add_argument("--loads", default="0g,50g,110g,170g,250g",
+                           help="tip loads, comma-separated")
+    workspace.add_argument("--steps", type=int, default=8,
+                           help="pressure steps of each active PAM's ramp to 621 kPa")
     workspace.add_argument("--shrink", type=float, default=0.091,
-                           help="concave-hull shrink factor, 0 = convex (seed: 0.091)")
-    workspace.add_argument("--png", help="also write the workspace picture here")
-    workspace.set_defaults(run=_run_workspace)
+                           help="boundary shrink factor in [0, 1], 0 = convex hull (seed "
+                                "Sec. 6.3.2)")
+    workspace.add_argument("--png", help="also write the workspace picture to this file")
 
-    plot = commands.add_parser("plot", help="write a PNG picture")
-    _common(plot)
-    plot.add_argument("what", choices=("arm", "pressure-angle", "workspace"))
-    plot.add_argument("--out", required=True, help="PNG file to write")
-    plot.add_argument("--pressures", help="with 'arm': gauge pressures (default all 0)")
-    plot.add_argument("--steps", type=int, help="with 'workspace': pressure steps")
-    plot.set_defaults(run=_run_plot)
+    plot = command("plot", _run_plot, "write a picture of a pose, the seed's pressure-angle "
+                                      "curves or the workspace", True)
+    plot.add_argument("what", choices=("arm", "pressure-angle", "workspace"),
+                      help="arm: the pose at --pressures; pressure-angle: the seed's "
+                           "one-section experiment (Fig. 5.8); workspace: the areas at 0 g and "
+                           "250 g, with and without ossicles")
+    plot.add_argument("--out", required=True,
+                      help="picture file to write (.png, .pdf, .svg, .jpg)")
+    plot.add_argument("--pressures", help="with 'arm': " + pressures_help + " (default: all 0)")
+    plot.add_argument("--steps", type=int, help="with 'workspace': pressure steps of each ramp "
+                                                f"(default: {DEFAULT_PLOT_STEPS})")

@@ -1,4 +1,4 @@
-"""`pamarm pam force|metrics|fit|search|report`: PAM models, metrics, identification, report.
+"""`pamarm pam presets|force|metrics|fit|search|report`: PAM models, metrics, identification.
 
 Pressures on the command line are gauge (as in the seed); quantities take units
 (552kPa, 80psi, 27cm). Every command has --json for scripts.
@@ -10,7 +10,7 @@ answers at once; the parser's model choices are therefore spelled out here.
 
 import math
 
-from ..cli import emit
+from ..cli import HelpWithDefaults, emit, refuse_options
 from ..errors import InputError
 from ..units import parse_quantity
 
@@ -106,6 +106,17 @@ def _fit_options(args):
             "thickness_term": True if args.thickness_term else None}
 
 
+def run_presets(args) -> int:
+    """List the preset names, each with a line on what it is (from the TOML, no CasADi)."""
+    from .presets import preset_descriptions
+
+    descriptions = preset_descriptions()
+    width = max(map(len, descriptions))
+    emit(descriptions, args.json,
+         "\n".join(f"{name:{width}s}  {line}" for name, line in descriptions.items()))
+    return 0
+
+
 def run_force(args) -> int:
     """Force at the given lengths or contractions and pressures."""
     from .models import force
@@ -193,8 +204,13 @@ def run_report(args) -> int:
     from .presets import load_preset
     from .report import check_out_dir, write_report
 
-    if args.data is None and args.preset is None:
-        raise InputError("--preset", None, "a preset name or a data file to fit")
+    if args.data is None:
+        if args.preset is None:
+            raise InputError("--preset", None, "a preset name or a data file to fit")
+        refuse_options(args, FIT_ONLY_OPTIONS, "without a force map to fit")
+    elif args.search and args.model != "force_balance":
+        raise InputError("--search", args.model, "--model force_balance (the structures are "
+                         "its bladder laws)")
     check_out_dir(args.out, "--out")
     pressures = _pressures(args.pressure) if args.pressure else None
     data = identification = search = None
@@ -204,7 +220,7 @@ def run_report(args) -> int:
 
         data = _read_data(args)
         options = _fit_options(args)
-        if args.search and args.model == "force_balance":
+        if args.search:
             search = search_structures(data, **options)
             identification = search[0]
         else:
@@ -220,68 +236,94 @@ def run_report(args) -> int:
     return 0
 
 
-def _add_fit_options(parser):
-    parser.add_argument("data", help="force-map CSV (see docs/pam_identification.md)")
-    parser.add_argument("--preset", help="preset standing for what the data sheet lacks")
-    parser.add_argument("--rest-length", help="override the file's rest length (e.g. 29.6cm)")
-    parser.add_argument("--inner-diameter", help="override the file's inner diameter")
-    parser.add_argument("--outer-diameter", help="override the file's outer diameter")
+PRESET_HELP = "PAM preset name (list them with `pamarm pam presets`)"
+PRESSURE_HELP = (f"gauge pressure(s), comma-separated, each in 0..{MAX_GAUGE_PRESSURE / 1e3:g} kPa "
+                 "(the seed tests to 621 kPa), e.g. 552kPa or 207kPa,80psi")
+MODEL_HELP = ("force model: gaylord (Seed Eq. 1.1), force_balance (Eq. 2.4/3.2), "
+              "mooney_rivlin (Eq. 4.26)")
+POWERS_HELP = "bladder-law powers E1..E5 of the force-balance fit, comma-separated, with 1"
+MAP_HELP = "force-map CSV (format: docs/pam_identification.md)"
+BASE_PRESET_HELP = ("preset whose values stand for what the data sheet lacks (list them with "
+                    "`pamarm pam presets`)")
+FIT_ONLY_OPTIONS = ("--rest-length", "--inner-diameter", "--outer-diameter", "--fit",
+                    "--thickness-term", "--search")
+"""Options of `pam report` that only mean something when a force map is fitted."""
+
+
+def _add_fit_options(parser, data_help, preset_help, data_required=True):
+    """The force map and what stands for the data sheet's missing values (fit, search, report)."""
+    parser.add_argument("data", nargs=None if data_required else "?", help=data_help)
+    parser.add_argument("--preset", help=preset_help)
+    parser.add_argument("--rest-length", help="rest length L0 instead of the file's, e.g. 29.6cm")
+    parser.add_argument("--inner-diameter", help="inner diameter instead of the file's, e.g. 20mm")
+    parser.add_argument("--outer-diameter", help="outer diameter instead of the file's, e.g. 25mm")
     parser.add_argument("--fit", help="geometry to fit, comma-separated from braid_angle, "
                                       "bladder_thickness, deadband_pressure (default: what "
                                       "data sheet and preset do not give)")
     parser.add_argument("--thickness-term", action="store_true",
-                        help="use Eq. 2.4 with the non-constant-thickness term (default Eq. 3.2)")
+                        help="fit Eq. 2.4 with the non-constant-thickness term instead of Eq. 3.2")
 
 
 def register(subparsers) -> None:
     """Add `pamarm pam ...` to the top-level parser."""
-    pam = subparsers.add_parser("pam", help="PAM force models, metrics, identification, report")
-    commands = pam.add_subparsers(dest="pam_command", required=True)
+    pam = subparsers.add_parser("pam", help="PAM force models, metrics, identification, report",
+                                description=__doc__.splitlines()[0])
+    commands = pam.add_subparsers(dest="command", required=True)
 
-    def common(parser, run):
-        parser.add_argument("--json", action="store_true", help="print JSON")
+    def command(name, run, help):
+        parser = commands.add_parser(name, help=help, description=help,
+                                     formatter_class=HelpWithDefaults)
         parser.set_defaults(run=run)
+        return parser
 
-    f = commands.add_parser("force", help="force at lengths/contractions and pressures")
-    f.add_argument("--preset", required=True)
-    f.add_argument("--pressure", required=True, help="gauge, e.g. 552kPa or 207kPa,552kPa")
+    def json_option(parser):
+        parser.add_argument("--json", action="store_true", help="print JSON instead of text")
+
+    json_option(command("presets", run_presets, "list the PAM presets (the seed's tables)"))
+
+    f = command("force", run_force, "force at lengths or contractions and pressures")
+    f.add_argument("--preset", required=True, help=PRESET_HELP)
+    f.add_argument("--pressure", required=True, help=PRESSURE_HELP)
     where = f.add_mutually_exclusive_group()
-    where.add_argument("--length", help="lengths, e.g. 25cm,26cm")
+    where.add_argument("--length", help="PAM lengths, comma-separated, e.g. 25cm,26cm")
     where.add_argument("--contraction", default="0,0.05,0.1,0.15,0.2",
-                       help="contractions 1 - L/L0 (e.g. 0.1 or 10%%)")
-    f.add_argument("--model", default="force_balance", choices=MODELS)
-    common(f, run_force)
+                       help="contractions 1 - L/L0, comma-separated, e.g. 0.1 or 10%%")
+    f.add_argument("--model", default="force_balance", choices=MODELS, help=MODEL_HELP)
+    json_option(f)
 
-    m = commands.add_parser("metrics", help="blocked force, free stroke, work, efficiency")
-    m.add_argument("--preset", required=True)
-    m.add_argument("--pressure", default="552kPa", help="gauge pressure(s)")
-    m.add_argument("--model", default="force_balance", choices=MODELS)
-    common(m, run_metrics)
+    m = command("metrics", run_metrics, "blocked force, free stroke, work, efficiency "
+                                        "(seed Sec. 3.4)")
+    m.add_argument("--preset", required=True, help=PRESET_HELP)
+    m.add_argument("--pressure", default="552kPa", help=PRESSURE_HELP)
+    m.add_argument("--model", default="force_balance", choices=MODELS, help=MODEL_HELP)
+    json_option(m)
 
-    fit = commands.add_parser("fit", help="identify model parameters from a force-map CSV")
-    _add_fit_options(fit)
-    fit.add_argument("--model", default="force_balance", choices=FITTABLE_MODELS)
-    fit.add_argument("--powers", default="1,3", help="bladder-law powers, with 1 (default 1,3)")
-    common(fit, run_fit)
+    fit = command("fit", run_fit, "identify model parameters from a force-map CSV")
+    _add_fit_options(fit, MAP_HELP, BASE_PRESET_HELP)
+    fit.add_argument("--model", default="force_balance", choices=FITTABLE_MODELS,
+                     help="model to fit: force_balance (seed Sec. 2.4) or mooney_rivlin (Sec. 4.3)")
+    fit.add_argument("--powers", default="1,3", help=POWERS_HELP)
+    json_option(fit)
 
-    search = commands.add_parser("search", help="rank every bladder-law structure (Fig. 2.10)")
-    _add_fit_options(search)
-    common(search, run_search)
+    search = command("search", run_search, "fit and rank every bladder-law structure "
+                                           "(seed Fig. 2.10)")
+    _add_fit_options(search, MAP_HELP, BASE_PRESET_HELP)
+    json_option(search)
 
-    report = commands.add_parser("report", help="characterization report (plots, tables)")
-    report.add_argument("data", nargs="?", help="force-map CSV to fit first (optional)")
-    report.add_argument("--preset", help="preset to report (or the base of a fit)")
-    report.add_argument("--out", required=True, help="output folder")
-    report.add_argument("--pressure", help="gauge pressures of the metrics table")
-    report.add_argument("--model", default="force_balance", choices=MODELS)
-    report.add_argument("--powers", default="1,3", help="bladder-law powers of the fit")
+    report = command("report", run_report, "characterization report of a preset or of a "
+                                           "force map's fit (plots, tables)")
+    _add_fit_options(report, "force-map CSV to fit first (without it, --preset is reported)",
+                     "preset to report, or with a force map the base of the fit (list them "
+                     "with `pamarm pam presets`)", data_required=False)
+    report.add_argument("--out", required=True, help="folder to write the report into")
+    report.add_argument("--pressure", help="gauge pressures of the metrics table (default: the "
+                                           "seed's 207..552 kPa, or those of the force map)")
+    report.add_argument("--model", default="force_balance", choices=MODELS, help=MODEL_HELP)
+    report.add_argument("--powers", default="1,3", help=POWERS_HELP)
     report.add_argument("--search", action="store_true",
-                        help="with a data file: run the structure search, report the best")
+                        help="with a force map: run the structure search, report the best")
     report.add_argument("--no-studies", action="store_true",
                         help="skip the braid-angle and bladder-thickness studies")
     report.add_argument("--arm", action="store_true",
                         help="append the seed arm's experiments (Ch. 5-6 figures)")
-    for option in ("--rest-length", "--inner-diameter", "--outer-diameter", "--fit"):
-        report.add_argument(option)
-    report.add_argument("--thickness-term", action="store_true")
-    common(report, run_report)
+    json_option(report)

@@ -5,7 +5,7 @@ set-up of a cached `pamarm run scenarios/three_section_motions.toml` next to its
     HELP_REPEATS times: median and worst.
 (b) Each run is a fresh process doing what `pamarm run` does for the scenario's first variant
     (load the scenario, fmu_paths, build_system, Master.run; no result files, no plots) and
-    reporting the wall clock after each phase. Set-up is from the process launch to the first
+    reporting the wall clock (and its own CPU time up to the graph) after each phase. Set-up is from the process launch to the first
     master step: interpreter and imports, scenario and FMU cache look-up, the graph, then
     Master.run's own set-up (FMU instantiation, initialization, the compiled loop; its stats'
     setup_time). Stepping is Master.run's stepping time. The FMUs are built by a first,
@@ -16,6 +16,7 @@ Prints figures; asserts nothing.
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -32,15 +33,18 @@ import json, sys, time
 from pamarm.scenarios.runner import build_system, fmu_paths, master_for
 from pamarm.scenarios.spec import load_scenario
 marks = {"interpreter and imports": time.time()}
+cpu = {"interpreter and imports": time.process_time()}
 _, scenario = load_scenario(sys.argv[1]).variants()[0]
 paths = fmu_paths(scenario)
 marks["scenario and FMU cache"] = time.time()
+cpu["scenario and FMU cache"] = time.process_time()
 system = build_system(scenario, paths)
 marks["graph"] = time.time()
+cpu["graph"] = time.process_time()
 m = scenario.master
 stats = master_for(scenario, system).run(m["stop_time"], m["start_time"], output_interval=m["output_interval"],
                                          signals=scenario.outputs["signals"], progress=False).stats
-print(json.dumps({"marks": marks, "stats": stats}))
+print(json.dumps({"marks": marks, "cpu": cpu, "stats": stats}))
 """
 """The child process of one measured run; prints the wall clock after each phase and the run's stats."""
 
@@ -80,6 +84,7 @@ def measured_run() -> dict:
     phases["set-up"] = sum(phases.values())
     phases["stepping"] = stats["wall_time"] - stats["setup_time"]
     phases["simulated"] = stats["simulated_time"]
+    phases["CPU to the graph (imports, scenario, FMU cache, graph)"] = report["cpu"]["graph"]
     return phases
 
 
@@ -95,6 +100,8 @@ def main() -> int:
               f"   worst {max(times):6.3f} s")
     print(f"  worst of all: {worst:.3f} s")
 
+    print(f"  load average while measuring: {os.getloadavg()[0]:.1f} (2 cores; wall times grow with it, "
+          f"CPU times much less)")
     measured_run()   # builds the FMUs if the cache lacks them
     runs = [measured_run() for _ in range(RUN_REPEATS)]
     print(f"cached `pamarm run {SCENARIO.name}` (first variant, {runs[0]['simulated']:g} s simulated), "

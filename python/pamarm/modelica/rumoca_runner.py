@@ -18,6 +18,7 @@ by translate.library_key, as pymoca's translation is.
 
 from __future__ import annotations
 
+import hashlib
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,8 +34,15 @@ RTOL = 1e-10
 ATOL = 1e-12
 """Absolute tolerance of rumoca's integrator in simulate."""
 
-SOLVER = "bdf"
-"""rumoca's implicit (BDF) solver, as the project's CVODES references."""
+SOLVER = "rk-like"
+"""rumoca's solver in simulate: its adaptive explicit one ("rk-like") meets the tolerance on
+the library's models where its BDF does not (measured, rtol 1e-10: SectionBending 7e-9 of
+the range with rk-like, 3e-8 with bdf; ThreeSectionArmThroughValves 2e-8 in 44 s against
+3e-7 in 153 s)."""
+
+_SESSIONS = {}
+"""library key -> rumoca.Session: a session parses the library once (about 2 s), later
+loads of classes from it take 0.1-0.2 s."""
 
 _COMPILED = {}
 """(model name, library key) -> rumoca.Model."""
@@ -76,7 +84,10 @@ def experiment_source(model_name: str, bindings: dict, stop_time: float,
     rumoca 0.10.2 takes no values for top-level inputs in simulate ("time-varying inputs=
     ... not yet available", constants too), so a component gets its experiment this way.
     """
-    name = model_name.rsplit(".", 1)[-1] + "Experiment"
+    # a session holds one definition per class name: the name carries the bindings' digest
+    settings = repr((model_name, sorted(bindings.items()), start_time, stop_time))
+    name = (model_name.rsplit(".", 1)[-1] + "Experiment_"
+            + hashlib.sha1(settings.encode()).hexdigest()[:12])
     lines = [f'model {name} "{model_name} with its inputs bound (pamarm rumoca_runner)"',
              f"  {model_name} {INSTANCE};", "equation"]
     lines += [f"  {INSTANCE}.{key} = {value};" for key, value in bindings.items()]
@@ -94,7 +105,10 @@ def compile_model(model_name: str, folder: Path | str = LIBRARY_FOLDER, source: 
     folder = Path(folder).resolve()
     key = (model_name, library_key(folder), source)
     if key not in _COMPILED:
-        session = rumoca.Session(roots=[str(folder)])
+        if key[1] not in _SESSIONS:
+            _SESSIONS.clear()
+            _SESSIONS[key[1]] = rumoca.Session(roots=[str(folder)])
+        session = _SESSIONS[key[1]]
         if source is None:
             class_file(model_name, folder)
             model = session.load(str(folder / "PAMArm" / "package.mo"), model=model_name)

@@ -10,7 +10,7 @@ answers at once; the parser's model choices are therefore spelled out here.
 
 import math
 
-from ..cli import HelpWithDefaults, emit, refuse_options
+from ..cli import HelpWithDefaults, emit, note_progress, refuse_options
 from ..errors import InputError
 from ..units import parse_quantity
 
@@ -228,6 +228,7 @@ def run_report(args) -> int:
         p, model = identification.parameters, identification.model
     else:
         p, model = load_preset(args.preset), args.model
+    note_progress(f"{args.out} holds a partial report")
     report = write_report(args.out, p, model=model, pressures=pressures, data=data,
                           identification=identification, search=search,
                           include_studies=not args.no_studies, include_arm=args.arm)

@@ -26,6 +26,13 @@ MAX_PRESSURE = P_ATM + P_MAX_GAUGE
 """Highest absolute PAM pressure (Pa) the arm takes: the seed tests its PAMs up to 621 kPa
 gauge (pamarm.arm.statics.P_MAX_GAUGE); the force laws are not known above."""
 
+MAX_SECTIONS = 6
+"""Most sections an arm component may have: the FMU's generated C code grows about as the
+cube of the sections (CasADi's Jacobians of the dynamics). Measured (two cores shared, load
+about 6): 3 sections generate 4.6 MB of C in 5 s (a cold build takes about 36 s on an idle
+machine); 6 sections 22 MB in 44 s, whose Jacobian file (19 MB, -O1) alone took 12 min to
+compile; 10 sections would be about 5x that again. docs/fmu.md has the figures."""
+
 SOLVER_TOLERANCE = 1e-5
 """Default solver_tolerance of the arm FMUs. Measured on the default scenario (2 s) against
 CVODES at 1e-11: states within 7.4e-5 of their largest magnitude, the tip within 21 um over
@@ -34,7 +41,12 @@ its 0.94 m travel, section angles within 0.001 deg (1e-6: 6.9e-6, 2.2 um; docs/f
 
 def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
     """The arm of an ArmBuild (the default: the seed's three sections) as a Component; the
-    same ArmModel as ActuatedArm.from_build(build), the optimizer's plant."""
+    same ArmModel as ActuatedArm.from_build(build), the optimizer's plant. At most
+    MAX_SECTIONS sections: more would take too long to generate and compile as an FMU."""
+    if build.n_sections > MAX_SECTIONS:
+        raise InputError("build.n_sections", build.n_sections,
+                         f"at most {MAX_SECTIONS} sections (the FMU's generated code grows as "
+                         "the cube of the sections: 6 take over 10 minutes to compile)")
     model = build.model()
     description = model.description
     n_q, n_s = model.n_q, description.n_sections

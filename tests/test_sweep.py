@@ -81,26 +81,38 @@ def test_killing_a_worker_mid_sweep_loses_no_point(tmp_path):
 
 
 def test_failed_point_is_reported_with_inputs_and_sweep_goes_on(tmp_path, capsys):
-    path = tmp_path / "bad_angle.toml"
+    path = tmp_path / "heavy.toml"
     path.write_text(f"""
 [sweep]
-name = "bad_angle"
-task = "pam_metrics"
-output = "{tmp_path / 'bad_angle.parquet'}"
+name = "heavy"
+task = "arm_statics"
+output = "{tmp_path / 'heavy.parquet'}"
 [base]
-preset = "small_contractile_1cm"
-pressure = "414kPa"
+pressure = "621kPa"
 [[grid]]
-name = "braid_angle"
-values = ["60deg", "95deg", "70deg"]
+name = "payload"
+values = ["0g", "50kg", "250g"]
 """)
-    status = main(["sweep", str(path), "--serial", "--json"])
-    out = capsys.readouterr().out
-    assert status == 1
-    assert '"ok": 2' in out and '"failed": 1' in out and "braid_angle" in out
-    frame = pd.read_parquet(tmp_path / "bad_angle.parquet")
+    status = main(["sweep", str(path), "--serial"])
+    lines = capsys.readouterr().out.splitlines()
+    assert status == 1 and "2/3 points ok" in lines[0]
+    failed = [line for line in lines if line.startswith("  failed")]
+    assert len(failed) == 1 and "failed (1 point): " in failed[0]
+    assert "no equilibrium found" in failed[0] and "first at payload=50 kg" in failed[0]
+    frame = pd.read_parquet(tmp_path / "heavy.parquet")
     failed = frame[frame["status"] == "failed"]
-    assert len(failed) == 1 and failed["in.braid_angle"].iloc[0] == pytest.approx(1.6580627893946132)
+    assert len(failed) == 1 and failed["in.payload"].iloc[0] == 50.0
+
+
+def test_failures_are_grouped_by_error():
+    from pamarm.sweep.cli import _failures
+
+    frame = pd.DataFrame({"in.payload": [1.0, 2.0, 3.0, 4.0],
+                          "status": ["failed", "ok", "failed", "failed"],
+                          "error": ["too heavy", "", "too heavy", "diverged"]})
+    assert _failures(frame, ["payload"]) == [
+        {"error": "too heavy", "points": 2, "first": {"payload": 1.0}},
+        {"error": "diverged", "points": 1, "first": {"payload": 4.0}}]
 
 
 def test_rerun_reuses_finished_points(tmp_path):

@@ -1,6 +1,9 @@
 """The computations a sweep point runs: plain functions of SI keyword inputs returning flat dicts.
 
-pamarm.sweep.tasks registers each one as a named task with the dimension of every input.
+Beside each one is its planner (plan_<task>): called on the client with the same inputs for
+every point before any point runs, it refuses a wrong point with an InputError and returns
+the PointPlan (the outputs the point gives, with their SI units, and the files it reads).
+pamarm.sweep.tasks registers each pair as a named task with the Input of every input.
 """
 
 import hashlib
@@ -11,18 +14,41 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import InputError
 from ..pam import metrics
 from ..pam.presets import load_preset
+from .tasks import PointPlan
+
+PAM_METRICS_OUTPUTS = {"kind": None, "blocked_force": "N", "free_length": "m",
+                       "free_stroke": "1", "cycle_work": "J", "max_internal_volume": "m3",
+                       "cycle_efficiency": "1", "work_density": "J/m3"}
+
+
+def _pam(preset: str, thickness_ratio: float | None, overrides: dict):
+    """The preset's PamParameters with the overrides (validated by PamParameters)."""
+    pam = load_preset(preset).replace(**overrides)
+    if thickness_ratio is not None:
+        pam = pam.replace(bladder_thickness=thickness_ratio * pam.outer_radius)
+    return pam
+
+
+def plan_pam_metrics(preset: str, pressure: float, model: str = "force_balance",
+                     thickness_ratio: float | None = None, **overrides) -> PointPlan:
+    """A known preset and model, and a geometry the PAM accepts (bladder thinner than
+    the radius, ...)."""
+    from ..pam.models import MODELS
+
+    if model not in MODELS:
+        raise InputError("model", model, f"one of {', '.join(MODELS)}")
+    _pam(preset, thickness_ratio, overrides)
+    return PointPlan(PAM_METRICS_OUTPUTS)
 
 
 def pam_metrics(preset: str, pressure: float, model: str = "force_balance",
                 thickness_ratio: float | None = None, **overrides) -> dict:
     """Seed Sec. 3.4 metrics of a preset PAM at one gauge pressure, with its geometry
     overridden (braid angle for Figs. 3.16-3.21, t0/R0 for Figs. 2.14-2.15)."""
-    pam = load_preset(preset).replace(**overrides)
-    if thickness_ratio is not None:
-        pam = pam.replace(bladder_thickness=thickness_ratio * pam.outer_radius)
-    result = metrics.summary(pam, pressure, model)
+    result = metrics.summary(_pam(preset, thickness_ratio, overrides), pressure, model)
     return {k: v for k, v in result.items() if k not in ("preset", "model", "pressure")}
 
 
@@ -34,16 +60,28 @@ def _arm_model(n_sections: int, ossicles: bool, buckling: bool):
     return ArmBuild(n_sections, damping=0.0, ossicles=ossicles, buckling=buckling).model()
 
 
+def plan_arm_statics(pressure: float, active_pam: int = 0, payload: float = 0.0,
+                     n_sections: int = 3, ossicles: bool = True, buckling: bool = True) -> PointPlan:
+    """A PAM index within the arm's PAMs; one bending angle per section."""
+    from ..arm.description import PAMS_PER_SECTION
+
+    n_pams = PAMS_PER_SECTION * n_sections
+    if active_pam >= n_pams:
+        raise InputError("active_pam", active_pam,
+                         f"a PAM index 0..{n_pams - 1} (0-based; {PAMS_PER_SECTION} PAMs per "
+                         f"section, {n_sections} section{'s' if n_sections > 1 else ''})")
+    return PointPlan({"tip_x": "m", "tip_y": "m", "tip_z": "m",
+                      **{f"theta_{i + 1}": "rad" for i in range(n_sections)},
+                      "stable": None, "min_stiffness": "N/m"})
+
+
 def arm_statics(pressure: float, active_pam: int = 0, payload: float = 0.0,
                 n_sections: int = 3, ossicles: bool = True, buckling: bool = True) -> dict:
     """Equilibrium of the seed's arm with one PAM at a gauge pressure (Seed Secs. 5.4, 6.3):
     tip position, bending angle per section and the stability verdict."""
     from ..arm.statics import forward_statics
-    from ..errors import InputError
 
     model = _arm_model(n_sections, ossicles, buckling)
-    if not 0 <= active_pam < model.n_q:
-        raise InputError("active_pam", active_pam, f"a PAM index 0..{model.n_q - 1}")
     pressures = np.zeros(model.n_q)
     pressures[active_pam] = pressure
     solution = forward_statics(model, pressures, payload)
@@ -51,6 +89,11 @@ def arm_statics(pressure: float, active_pam: int = 0, payload: float = 0.0,
     result.update({f"theta_{i + 1}": float(t) for i, t in enumerate(solution.theta)})
     result.update(stable=bool(solution.stable), min_stiffness=float(solution.min_stiffness))
     return result
+
+
+def plan_arm_workspace(**inputs) -> PointPlan:
+    """Every input is checked by its Input; the outputs are the same for every point."""
+    return PointPlan({"area": "m2", "unconverged": "1", "tip_points": "1"})
 
 
 def arm_workspace(payload: float = 0.0, ossicles: bool = True, n_sections: int = 3,
@@ -66,7 +109,6 @@ def arm_workspace(payload: float = 0.0, ossicles: bool = True, n_sections: int =
 
 def _scenario_for(scenario: str, settings: dict):
     """The scenario file with the point's set.<key> overrides applied."""
-    from ..errors import InputError
     from ..scenarios.spec import load_scenario
     from .tasks import SETTING_PREFIX
 
@@ -77,17 +119,24 @@ def _scenario_for(scenario: str, settings: dict):
     return base.override(overrides, "sweep") if overrides else base
 
 
-def plan_cosim(scenario: str, stop_time: float | None = None, **settings):
-    """Check a cosim point on the client (the scenario loads with its set.<key> overrides)
-    and list what it reads: the scenario file, its FMU files and its CSV files."""
+def plan_cosim(scenario: str, stop_time: float | None = None, **settings) -> PointPlan:
+    """The scenario loads with the point's set.<key> overrides and stops after it starts.
+    Outputs: the final value of every recorded signal (patterns, as [outputs] signals
+    names them; their units are the FMUs'); reads: the scenario file, its FMU and CSV files."""
     from ..scenarios.spec import OPTIMAL_PLAYBACK
-    from .tasks import PointPlan
 
     variant = _scenario_for(scenario, settings)
+    if stop_time is not None and not stop_time > variant.master["start_time"]:
+        raise InputError("stop_time", stop_time,
+                         f"a time after the scenario's start_time {variant.master['start_time']:g} s")
+    units = [c.name for c in variant.components] + [b.name for b in variant.blocks]
+    signals = variant.outputs["signals"] or [f"{unit}.*" for unit in units]
     fmus = [Path(c.fmu) for c in variant.components if c.fmu]
     tables = [Path(block.options[key]) for block in variant.blocks for key in ("file", "plan")
               if block.options.get(key, OPTIMAL_PLAYBACK) != OPTIMAL_PLAYBACK]
-    return PointPlan(reads=tuple(p.resolve() for p in [variant.path, *fmus, *tables]))
+    return PointPlan({**{f"final.{signal}": None for signal in signals},
+                      "complete": None, "shipped_fmus": "1"},
+                     reads=tuple(p.resolve() for p in [variant.path, *fmus, *tables]))
 
 
 def _fmu_key(component) -> str:
@@ -160,6 +209,20 @@ def _reach_problem(n_sections: int, intervals: int, objective: str):
 
     plant = ActuatedArm.from_build(ArmBuild(n_sections))
     return ReachProblem(plant, intervals, objective=objective)
+
+
+def plan_reach_optimum(tip_x: float, tip_y: float, tip_z: float, duration: float = 2.0,
+                       n_sections: int = 3, intervals: int = 50,
+                       objective: str = "effort") -> PointPlan:
+    """A known objective; one final gauge pressure per PAM."""
+    from ..arm.description import PAMS_PER_SECTION
+    from ..optimize.ocp import OBJECTIVES
+
+    if objective not in OBJECTIVES:
+        raise InputError("objective", objective, f"one of {', '.join(OBJECTIVES)}")
+    pressures = {f"p_gauge_{k + 1}": "Pa" for k in range(PAMS_PER_SECTION * n_sections)}
+    return PointPlan({"tip_error": "m", "iterations": "1", "solve_seconds": "s",
+                      "air_mass": "kg", **pressures})
 
 
 def reach_optimum(tip_x: float, tip_y: float, tip_z: float, duration: float = 2.0,

@@ -8,11 +8,16 @@ A finished point is reused only while everything it read is unchanged: its key h
 task, its inputs, the bytes of the files its plan lists (a scenario file, the CSV and FMU
 files the scenario names) and the package's fingerprint (version, Python sources, data
 files, FMU C layer). Editing any of them recomputes the points that read it.
+
+The table holds the inputs as SI floats (set.<key> quantities too) beside the outputs, with
+each column's SI unit in its metadata (attrs["units"]). Ctrl-C keeps the finished points in
+<output stem>.partial.parquet (SweepInterrupted says how many); a complete run removes it.
 """
 
 import hashlib
 import importlib.metadata
 import json
+import logging
 import os
 import traceback
 from pathlib import Path
@@ -20,6 +25,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..errors import InputError, require_integer, require_number
+from .checks import column_unit
 from .spec import SweepSpec
 from .tasks import TASKS
 
@@ -95,44 +101,85 @@ def _pending(spec: SweepSpec, keys: list[str], reuse: bool):
 
 
 def _store(spec: SweepSpec, key: str, inputs: dict, result: dict) -> dict:
+    """Keep one finished point as <output>.points/<key>.json (written whole, then renamed):
+    its inputs as the table holds them (set.<key> quantities in SI) and its result."""
+    task = TASKS[spec.task]
     folder = _points_folder(spec)
     folder.mkdir(parents=True, exist_ok=True)
-    record = {"point": key, **{f"in.{k}": v for k, v in inputs.items()}, **result}
+    record = {"point": key, **{f"in.{k}": task.table_value(k, v) for k, v in inputs.items()},
+              **result}
     temporary = folder / f".{key}.{os.getpid()}.tmp"
     temporary.write_text(json.dumps(record, default=float))
     temporary.replace(folder / f"{key}.json")
     return record
 
 
-def _assemble(spec: SweepSpec, keys: list[str], records: dict, reused: int) -> pd.DataFrame:
-    """The result table in the order of the points, written to spec.output; attrs say how
-    many points came from the cache (`reused`) and how many were computed now."""
-    frame = pd.DataFrame([records[k] for k in keys if k in records])
+def partial_path(spec: SweepSpec) -> Path:
+    """Where an interrupted sweep leaves the points it finished: <output stem>.partial.parquet."""
+    return spec.output.with_name(f"{spec.output.stem}.partial{spec.output.suffix}")
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a sweep. The points finished so far (`done` of `total`) are in the
+    table `partial` (None when none finished); a rerun computes only the others."""
+
+    def __init__(self, done: int, total: int, partial: Path | None):
+        super().__init__(f"sweep interrupted: {done} of {total} points done")
+        self.done, self.total, self.partial = done, total, partial
+
+
+def _table(spec: SweepSpec, keys: list[str], records: dict, reused: int,
+           path: Path) -> pd.DataFrame:
+    """The result table of the finished points, in the order of the points, written to
+    `path` with the columns' SI units in attrs["units"] (kept in the Parquet metadata);
+    attrs also say how many points came from the cache (`reused`) and how many were computed."""
+    frame = pd.DataFrame([records[k] for k in dict.fromkeys(keys) if k in records])
     if spec.collect:
         keep = ["point"] + [c for c in frame.columns if c.startswith("in.")] + ["status", "error"]
-        missing = [c for c in spec.collect if c not in frame.columns and (frame["status"] == "ok").any()]
-        if missing:
-            raise KeyError(f"sweep.collect names outputs the task does not give: {missing}")
         frame = frame[keep + [c for c in spec.collect if c in frame.columns]]
     frame.attrs["sweep"] = spec.name
     frame.attrs["task"] = spec.task
-    spec.output.parent.mkdir(parents=True, exist_ok=True)
-    frame.to_parquet(spec.output, index=False)
+    frame.attrs["units"] = {c: u for c in frame.columns if (u := column_unit(spec.units, c))}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    frame.to_parquet(path, index=False)
     frame.attrs["reused"] = reused
     frame.attrs["computed"] = len(records) - reused
     return frame
 
 
+def _assemble(spec: SweepSpec, keys: list[str], records: dict, reused: int) -> pd.DataFrame:
+    """The complete result table at spec.output (the table of an interrupted run removed)."""
+    frame = _table(spec, keys, records, reused, spec.output)
+    partial_path(spec).unlink(missing_ok=True)
+    return frame
+
+
+def _interrupted(spec: SweepSpec, keys: list[str], records: dict,
+                 reused: int) -> SweepInterrupted:
+    """After Ctrl-C: the finished points go to the partial table, which replaces an older
+    table at spec.output (that one no longer answers the sweep as it is now)."""
+    partial = None
+    if records:
+        partial = partial_path(spec)
+        _table(spec, keys, records, reused, partial)
+        spec.output.unlink(missing_ok=True)
+    return SweepInterrupted(len(records), len(set(keys)), partial)
+
+
 def run_serial(spec: SweepSpec, reuse: bool = True, progress: bool = False) -> pd.DataFrame:
-    """Run every point in this process; the reference the distributed run must equal."""
+    """Run every point in this process; the reference the distributed run must equal.
+    Ctrl-C raises SweepInterrupted after keeping what finished."""
     from tqdm import tqdm
 
     keys = point_keys(spec)
     records, todo = _pending(spec, keys, reuse)
     reused = len(records)
-    files = TASKS[spec.task].prepare(spec) if todo else {}
-    for key, inputs in tqdm(todo, desc=spec.name, disable=not progress):
-        records[key] = _store(spec, key, inputs, run_point(spec.task, inputs, files))
+    try:
+        files = TASKS[spec.task].prepare(spec) if todo else {}
+        for key, inputs in tqdm(todo, desc=spec.name, disable=not progress):
+            records[key] = _store(spec, key, inputs, run_point(spec.task, inputs, files))
+    except KeyboardInterrupt:
+        raise _interrupted(spec, keys, records, reused) from None
     return _assemble(spec, keys, records, reused)
 
 
@@ -164,7 +211,7 @@ def _connect(scheduler: str | None, n_workers: int, connect_timeout: float):
     if scheduler is None:
         require_integer("n_workers", n_workers, 1)
         cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=None, silence_logs=logging.ERROR)
         return Client(cluster), cluster
     check_scheduler_address(scheduler)
     require_number("connect_timeout", connect_timeout, 0.0, lower_open=True)
@@ -179,7 +226,8 @@ def run_sweep(spec: SweepSpec, scheduler: str | None = None, n_workers: int = 2,
               reuse: bool = True, progress: bool = True, retries: int = 3,
               connect_timeout: float = 10.0) -> pd.DataFrame:
     """Run the sweep on dask.distributed: an existing scheduler address, or a LocalCluster
-    of `n_workers` processes. A worker that dies has its tasks retried on another.
+    of `n_workers` processes. A worker that dies has its tasks retried on another; Ctrl-C
+    raises SweepInterrupted after keeping what finished.
 
     The workers need no file of the client: paths in the points are absolute (resolved when
     the sweep file was read) and the FMUs are shipped as bytes."""
@@ -204,6 +252,8 @@ def run_sweep(spec: SweepSpec, scheduler: str | None = None, n_workers: int = 2,
                            disable=not progress):
             key, inputs = futures[future]
             records[key] = _store(spec, key, inputs, future.result())
+    except KeyboardInterrupt:
+        raise _interrupted(spec, keys, records, reused) from None
     finally:
         client.close()
         if cluster is not None:

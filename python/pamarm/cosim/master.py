@@ -27,6 +27,11 @@ from .recorder import Recorder, select_signals
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 
+INTERRUPT_STEPS = 1000
+"""Most steps the compiled loop runs in one call. Ctrl-C reaches Python only between calls
+(the C loop does not look at signals), so this bounds how long it waits: 40 ms at the
+valve-step scenario's 26 000 steps/s; a call costs microseconds."""
+
 
 class RunResult:
     """A finished (or stopped) run: the DataFrame, the stats, and the error if it stopped."""
@@ -107,7 +112,8 @@ class Master:
         """Simulate from start_time to stop_time; returns a RunResult.
 
         On a failure the CosimError is raised with `.result` holding the rows recorded up to
-        the failure (frame.attrs['complete'] is False).
+        the failure (frame.attrs['complete'] is False); Ctrl-C likewise raises the
+        KeyboardInterrupt with `.result` holding the rows recorded before it.
         """
         h = self.step_size
         steps_f = (stop_time - start_time) / h
@@ -160,7 +166,7 @@ class Master:
                     if bar is not None:
                         bar.update(1)
             else:
-                chunk = max(1, n_steps // 200) if bar is not None else n_steps
+                chunk = min(INTERRUPT_STEPS, max(1, n_steps // 200) if bar is not None else n_steps)
                 for first in range(0, n_steps, chunk):
                     last = min(n_steps, first + chunk)
                     loop.run(first, last)
@@ -168,6 +174,13 @@ class Master:
                     if bar is not None:
                         bar.update(last - first)
             stats["steps"] = n_steps
+        except KeyboardInterrupt as interrupt:
+            stats["steps"] = loop.steps_done if loop is not None and not self.iterate else done
+            recorder.complete = False
+            recorder.error = f"interrupted (Ctrl-C) at t={start_time + stats['steps'] * h:.6g} s"
+            stats.update(self._timing(wall, stepping, stats["steps"] * h))
+            interrupt.result = RunResult(recorder.frame(stats), stats, recorder.error)
+            raise
         except Exception as error:
             element, what, at = (loop.failed_call if loop is not None and loop.failed_call else self._current)
             stats["steps"] = loop.steps_done if loop is not None and not self.iterate else done

@@ -28,6 +28,7 @@ from ..arm.kinematics import bending_vector
 from ..arm.statics import P_MAX_GAUGE, inverse_statics, static_balance
 from ..errors import (InputError, NoSolutionError, require_bool, require_finite, require_integer,
                       require_positive)
+from ..pam.identification import INTERRUPTED_STATUSES
 from ..pam.metrics import free_length
 from ..plant import ActuatedArm, StateLayout
 from ..units import P_ATM
@@ -53,6 +54,47 @@ _GUESS_SAMPLES = 9
 _WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-7,
          "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9,
          "ipopt.warm_start_slack_bound_push": 1e-9}
+
+PROGRESS_ITERATIONS = 10
+"""IPOPT iterations between two calls of a ReachProblem's `progress` (a second or two of a
+cold reach of the three-section arm)."""
+
+
+class _IterationCounter(ca.Callback):
+    """IPOPT's iteration callback, called at iteration 0 and every PROGRESS_ITERATIONS
+    iterations after: passes the iterations of the current solve to `progress(iterations)`.
+    It receives the iterate (x, g, multipliers) but reads none of it."""
+
+    def __init__(self, progress, n_x: int, n_g: int, n_p: int):
+        ca.Callback.__init__(self)
+        self.progress = progress
+        self.restart()
+        self._sizes = {"x": n_x, "lam_x": n_x, "g": n_g, "lam_g": n_g, "lam_p": n_p, "f": 1}
+        self.construct("reach_progress", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "stop"
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self._sizes[ca.nlpsol_out(i)], 1)
+
+    def restart(self) -> None:
+        """Count a new solve from its iteration 0."""
+        self.iterations = -PROGRESS_ITERATIONS
+
+    def eval(self, arguments):
+        self.iterations += PROGRESS_ITERATIONS
+        self.progress(self.iterations)
+        return [0]
 
 
 @dataclass(frozen=True)
@@ -158,14 +200,16 @@ class ReachProblem:
     hessian: "static" (the residual's inertial curvature dropped), "coupled" (only its
     curvature in q alone and across q and qd dropped), "exact" (see
     pamarm.optimize.derivatives) or "limited-memory" (IPOPT's L-BFGS); compiled: the point
-    derivatives as C (gcc, cached in the user cache, pamarm.resources) instead of CasADi's VM.
+    derivatives as C (gcc, cached in the user cache, pamarm.resources) instead of CasADi's VM;
+    progress: optional callable(iterations), called every PROGRESS_ITERATIONS IPOPT
+    iterations of a solve (a command's progress line).
     """
 
     def __init__(self, plant: ActuatedArm, intervals: int = 50, degree: int = 2, *,
                  controls: str = "setpoint", objective: str = "effort",
                  air_budget: float | None = None, with_orientation: bool = False,
                  with_angles: bool = False, waypoints: int = 0, hessian: str = "static",
-                 compiled: bool = True):
+                 compiled: bool = True, progress=None):
         if not isinstance(plant, ActuatedArm):
             raise InputError("plant", type(plant).__name__, "an ActuatedArm")
         if controls not in CONTROLS:
@@ -187,6 +231,8 @@ class ReachProblem:
         self.with_orientation, self.with_angles, self.n_waypoints = \
             with_orientation, with_angles, waypoints
         self.scales = self._scales()
+        self.progress = progress
+        self._continued_from = 0
         self._build()
 
     # --- formulation ---------------------------------------------------------------------
@@ -312,6 +358,11 @@ class ReachProblem:
                                  ca.MX(g_other.numel() - residual_row - n * K, 1))
         self._nlp = {"x": x, "p": p, "f": objective, "g": g}
         self._options = dict(_IPOPT, jac_g=self._jacobian(x, p, g, g_other, W, residual_row))
+        self._counter = None
+        if self.progress is not None:
+            self._counter = _IterationCounter(self.progress, x.numel(), g.numel(), p.numel())
+            self._options.update(iteration_callback=self._counter,
+                                 iteration_callback_step=PROGRESS_ITERATIONS)
         if self.hessian == "limited-memory":
             self._options["ipopt.hessian_approximation"] = "limited-memory"
         else:
@@ -510,7 +561,9 @@ class ReachProblem:
                 self.plant, self.intervals, self.degree, controls=self.controls,
                 objective=self.objective, air_budget=self.air_budget,
                 with_orientation=self.with_orientation, with_angles=self.with_angles,
-                waypoints=self.n_waypoints, hessian="coupled", compiled=self.compiled)
+                waypoints=self.n_waypoints, hessian="coupled", compiled=self.compiled,
+                progress=None if self.progress is None else
+                (lambda iterations: self.progress(self._continued_from + iterations)))
         return self._coupled
 
     def solve(self, target: ReachTarget, x0=None, warm=None) -> OptimalTrajectory:
@@ -519,8 +572,10 @@ class ReachProblem:
         warm: a previous OptimalTrajectory of this problem; its primal and dual solution
         start IPOPT with a small barrier parameter, so a nearby target takes few iterations.
         A cold solve with the static Hessian that reaches IPOPT's iteration limit continues
-        from its last iterate with the coupled Hessian (iterations and seconds are the sums).
-        Raises NoSolutionError, with the nearest reachable pose, for an unreachable target.
+        from its last iterate with the coupled Hessian (iterations and seconds are the sums,
+        and `progress` counts on).
+        Raises NoSolutionError, with the nearest reachable pose, for an unreachable target,
+        and KeyboardInterrupt again when Ctrl-C stopped IPOPT (CasADi catches it inside).
         """
         if not isinstance(target, ReachTarget):
             raise InputError("target", target, "a ReachTarget")
@@ -557,10 +612,14 @@ class ReachProblem:
         else:
             arguments["x0"] = self._pack(*self.initial_guess(x0, statics, target.duration))
             solver = self.solver
+        if self._counter is not None:
+            self._counter.restart()
         started = time.perf_counter()
         result = solver(**arguments)
         seconds = time.perf_counter() - started
         stats = solver.stats()
+        if stats["return_status"] in INTERRUPTED_STATUSES:
+            raise KeyboardInterrupt
         Z, _, _, U, T = self._unpack(np.asarray(result["x"]).ravel())
         states = (Z * self.scales[:, None]).T
         tips = np.array([np.asarray(plant.model.tip_position(x[self.layout.q])).ravel()
@@ -574,6 +633,7 @@ class ReachProblem:
             solution={k: np.asarray(result[k]).ravel() for k in ("x", "lam_x", "lam_g")})
         if (not trajectory.success and warm is None and self.hessian == "static"
                 and stats["return_status"] == "Maximum_Iterations_Exceeded"):
+            self._continued_from = trajectory.iterations
             continued = self._continuation().solve(target, x0, warm=trajectory)
             return replace(continued, iterations=trajectory.iterations + continued.iterations,
                            solve_seconds=trajectory.solve_seconds + continued.solve_seconds)

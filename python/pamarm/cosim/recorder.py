@@ -17,16 +17,17 @@ import numpy as np
 from ..errors import InputError
 
 
-def select_signals(names, patterns):
-    """Indices of the signal names matching any glob pattern ('chamber*.p'); None selects all."""
+def select_signals(names, patterns, field: str = "outputs.signals"):
+    """Indices of the signal names matching any glob pattern ('chamber*.p'); None selects all.
+    A pattern that matches nothing raises InputError naming `field`."""
     if not patterns:
         return list(range(len(names)))
     chosen = []
     for pattern in patterns:
         hits = [i for i, n in enumerate(names) if fnmatch.fnmatchcase(n, pattern)]
         if not hits:
-            raise InputError("outputs.signals", pattern, f"a name or pattern matching one of {names[:12]}"
-                                                         + (" ..." if len(names) > 12 else ""))
+            raise InputError(field, pattern, "a name or pattern matching one of "
+                             + ", ".join(names[:12]) + (", ..." if len(names) > 12 else ""))
         chosen.extend(i for i in hits if i not in chosen)
     return chosen
 
@@ -71,10 +72,20 @@ class Recorder:
 
 
 def write_results(frame: pd.DataFrame, path_stem, formats=("csv", "parquet")) -> list:
-    """Write frame as <stem>.csv and/or <stem>.parquet with its metadata; returns the paths."""
+    """Write frame as <stem>.csv and/or <stem>.parquet with its metadata; returns the paths.
+
+    A frame of a run that stopped early (attrs 'complete' False: a failure or Ctrl-C) also
+    gets the marker file incomplete_marker(stem) holding the reason, so that a listing of
+    the folder shows it; a complete frame removes a marker left by an earlier run.
+    """
     stem = Path(path_stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
     written = []
+    marker = incomplete_marker(stem)
+    if frame.attrs.get("complete", True) is False:
+        marker.write_text(f"{frame.attrs.get('error') or 'stopped early'}\n")
+    else:
+        marker.unlink(missing_ok=True)
     for kind in formats:
         if kind == "csv":
             path = stem.parent / f"{stem.name}.csv"
@@ -89,6 +100,13 @@ def write_results(frame: pd.DataFrame, path_stem, formats=("csv", "parquet")) ->
             raise InputError("outputs.formats", kind, "'csv' or 'parquet'")
         written.append(path)
     return written
+
+
+def incomplete_marker(path_stem) -> Path:
+    """<stem>.incomplete: the file write_results leaves beside the results of a run that
+    stopped early (its text is the reason)."""
+    stem = Path(path_stem)
+    return stem.parent / f"{stem.name}.incomplete"
 
 
 def read_results(path) -> pd.DataFrame:
@@ -124,3 +142,38 @@ def summary(frame: pd.DataFrame) -> pd.DataFrame:
         "min": data.min().to_numpy(),
         "max": data.max().to_numpy(),
     }, index=pd.Index(columns, name="signal"))
+
+
+DISPLAY_UNITS = {"Pa": "kPa"}
+"""Units shown to people in another unit of the same dimension: pressures in kPa, not Pa."""
+
+
+def shown_unit(unit: str | None) -> tuple:
+    """(factor, unit) that show a value recorded in `unit`: Pa as kPa, others as they are."""
+    from ..units import conversion
+
+    shown = DISPLAY_UNITS.get(unit or "", unit or "")
+    return (conversion(unit, shown)[0] if shown != (unit or "") else 1.0), shown
+
+
+def format_summary(frame: pd.DataFrame) -> str:
+    """Every signal's initial, final, minimum and maximum as aligned text, grouped under a
+    header line per unit (pressures in kPa; '1' and no unit as dimensionless), six
+    significant digits, no '-0'."""
+    table = summary(frame)
+    table["unit"] = table["unit"].replace("1", "")
+    width = max([len(name) for name in table.index] + [6]) + 2
+    lines = [" " * width + "".join(f"{title:>13}" for title in ("initial", "final", "min", "max"))]
+    for unit, rows in table.groupby("unit", sort=False):
+        factor, shown = shown_unit(unit)
+        lines.append(f"[{shown}]" if shown else "[dimensionless]")
+        for name, row in rows.iterrows():
+            values = (factor * row[key] for key in ("initial", "final", "min", "max"))
+            lines.append(f"  {name:<{width - 2}}" + "".join(f"{_number(v):>13}" for v in values))
+    return "\n".join(lines)
+
+
+def _number(value: float) -> str:
+    """Six significant digits; a negative zero (-0, -0.0) printed as 0."""
+    text = f"{value:.6g}"
+    return "0" if text in ("-0", "-0.0") else text

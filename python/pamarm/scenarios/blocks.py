@@ -5,7 +5,7 @@ the tip cascade designed on the scenario's own plant, state feedback) and sums."
 import numpy as np
 
 from ..cosim.blocks import Constant, FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
-from ..errors import InputError, require_integer
+from ..errors import InputError, require_finite, require_integer
 from ..units import P_ATM, quantity
 from .plant import scenario_plant
 from .spec import BlockSpec, Scenario, block_value
@@ -73,6 +73,10 @@ def pressure_loop_block(scenario: Scenario, name: str, options: dict, step: floa
                          [f"u[{k}]" for k in index], units + ["Pa"] * plant.n, ["1"] * plant.n)
 
 
+MODEL_BASED = ("pressure_loop", "tip_cascade")
+"""Kinds of block designed on the scenario's plant (a CasADi model built for them)."""
+
+
 def make_block(scenario: Scenario, spec: BlockSpec):
     """The co-simulation block (pamarm.cosim.blocks, pamarm.controllers) of a [blocks.*]
     table, sampled at the scenario's master step."""
@@ -105,7 +109,8 @@ def make_block(scenario: Scenario, spec: BlockSpec):
         return Table.from_csv(name, o["file"], o.get("columns"), o.get("time_column", "time"), o.get("units"),
                               o.get("interpolation", "linear" if kind == "csv" else "hold"))
     if kind == "pid":
-        numbers = {k: float(o[k]) for k in ("kp", "ki", "kd", "filter_time", "output_min", "output_max", "bias") if k in o}
+        numbers = {k: require_finite(f"blocks.{name}.{k}", o[k])
+                   for k in ("kp", "ki", "kd", "filter_time", "output_min", "output_max", "bias") if k in o}
         return Pid(name, unit_in=o.get("unit_in"), unit_out=o.get("unit_out"), **numbers)
     if kind == "pressure_pid":
         return pressure_pid_block(name, o, master_step)

@@ -18,19 +18,27 @@ def _index(text: str) -> int:
 
 
 def _run(args) -> int:
+    from ..cli import emit, note_progress
     from ..cosim.failures import CosimError
-    from ..units import quantity
+    from .checks import check_directory
     from .runner import describe_failure, run_scenario
     from .spec import load_scenario
 
     scenario = load_scenario(args.scenario)
+    if args.out is not None:
+        check_directory(args.out, "--out")
+    if args.stop_time is not None:
+        scenario = scenario.stopping_at(args.stop_time, "--stop-time")
+    variants = None if args.variants is None else [_index(v) for v in args.variants.split(",")]
+    summaries = []
     try:
-        stop = None if args.stop_time is None else quantity(args.stop_time, "s", "--stop-time")
-        variants = None if args.variants is None else [_index(v) for v in args.variants.split(",")]
         run_scenario(scenario, args.out, plots=not args.no_plots, progress=args.progress,
-                     variants=variants, stop_time=stop)
+                     variants=variants, note=note_progress, report=summaries.append,
+                     echo=(lambda text: None) if args.json else print)
     except CosimError as error:
         raise PamarmError(describe_failure(error)) from None
+    if args.json:
+        emit(summaries, True)
     return 0
 
 
@@ -49,15 +57,23 @@ def _optimize(args) -> int:
     import numpy as np
 
     from ..cli import emit
-    from .optimal import optimize_scenario
+    from .checks import check_directory
+    from .optimal import end_progress, optimize_scenario, progress_printer
     from .spec import load_scenario
 
     if args.intervals is not None and args.intervals < 2:
         raise InputError("--intervals", args.intervals, "an integer >= 2")
-    plan = optimize_scenario(load_scenario(args.scenario), args.out, args.intervals)
+    check_directory(args.out, "--out")
+    scenario = load_scenario(args.scenario)
+    targets = len(scenario.optimization["targets"]) if scenario.optimization else 0
+    try:
+        plan = optimize_scenario(scenario, args.out, args.intervals,
+                                 progress=progress_printer(targets))
+    finally:
+        end_progress()
     result = {"csv": str(plan.csv), "png": str(plan.png),
-              "targets": [{"tip": list(t.target.tip), "tip_error_m": t.tip_error,
-                           "iterations": t.iterations, "solve_seconds": t.solve_seconds,
+              "targets": [{"tip_m": list(t.target.tip), "tip_error_m": t.tip_error,
+                           "iterations": t.iterations, "solve_s": t.solve_seconds,
                            "air_mass_kg": t.air_mass} for t in plan.trajectories]}
     lines = [f"{k + 1}: tip {np.round(np.array(t.target.tip) * 1e3, 2).tolist()} mm reached to "
              f"{t.tip_error * 1e3:.2e} mm in {t.iterations} iterations, {t.solve_seconds:.2f} s"
@@ -74,6 +90,9 @@ def register(subparsers) -> None:
     run.add_argument("--progress", action="store_true", default=None, help="always show a progress bar")
     run.add_argument("--variants", help="run only these variant indices, e.g. 0,3 (default: all)")
     run.add_argument("--stop-time", help="override the scenario's stop time, e.g. 0.5s")
+    run.add_argument("--json", action="store_true",
+                     help="print a summary per run as JSON (final values in SI with a units "
+                          "map, files written, real-time factor, reach error) instead of text")
     run.set_defaults(run=_run)
     ssp = subparsers.add_parser("ssp", help="export a scenario as an SSP archive (.ssp)")
     ssp.add_argument("scenario", help="scenario TOML file")

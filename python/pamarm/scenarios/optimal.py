@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .plant import scenario_plant
-from .spec import OPTIMAL_PLAYBACK, Scenario, ScenarioError
+from .checks import check_optimization
+from .spec import OPTIMAL_PLAYBACK, Scenario
 
 
 @dataclass
@@ -26,30 +26,36 @@ class OptimalPlan:
     png: Path
 
 
-def reach_problem(scenario: Scenario, intervals: int | None = None, compiled: bool = True):
-    """The ReachProblem of the scenario: its plant and optimization.intervals (or `intervals`)."""
+def reach_problem(scenario: Scenario, intervals: int | None = None, compiled: bool = True,
+                  progress=None):
+    """The ReachProblem of the scenario: its plant and optimization.intervals (or
+    `intervals`), built after its targets passed checks.check_optimization; `progress` goes
+    to ReachProblem (called with the IPOPT iterations of a solve)."""
     from ..optimize import ReachProblem
 
-    if scenario.optimization is None:
-        raise ScenarioError(scenario.path, "optimization", None, "an [optimization] table")
+    plant = check_optimization(scenario)
     chosen = intervals if intervals is not None else scenario.optimization["intervals"]
-    plant = scenario_plant(scenario, field="optimization")
-    return ReachProblem(plant, chosen, compiled=compiled)
+    return ReachProblem(plant, chosen, compiled=compiled, progress=progress)
 
 
 def optimize_scenario(scenario: Scenario, out_dir, intervals: int | None = None,
-                      compiled: bool = True) -> OptimalPlan:
+                      compiled: bool = True, progress=None) -> OptimalPlan:
     """Solve the scenario's targets in turn, each from the end of the previous one (the
-    first from the hanging arm); write <name>_optimal.csv and .png into out_dir."""
+    first from the hanging arm); write <name>_optimal.csv and .png into out_dir.
+
+    The targets are checked before the collocation NLP is built (reach_problem: a tip the
+    arm cannot hold is refused in about a second). `progress`, if given, is
+    called as progress(target number from 1, its IPOPT iterations so far) every
+    PROGRESS_ITERATIONS iterations.
+    """
     from ..optimize import ReachTarget, concatenate, plot_trajectory, write_frame
 
-    problem = reach_problem(scenario, intervals, compiled)
-    for number, target in enumerate(scenario.optimization["targets"]):
-        if "tip_position" not in target:
-            raise ScenarioError(scenario.path, f"optimization.targets[{number}]", sorted(target),
-                                "a tip_position target (section_angles targets are not optimized)")
+    current = [1]
+    counter = None if progress is None else (lambda iterations: progress(current[0], iterations))
+    problem = reach_problem(scenario, intervals, compiled, counter)
     trajectories, start, x0 = [], 0.0, None
-    for target in scenario.optimization["targets"]:
+    for number, target in enumerate(scenario.optimization["targets"], 1):
+        current[0] = number
         trajectory = problem.solve(ReachTarget(tuple(target["tip_position"]), target["time"] - start),
                                    x0=x0, warm=trajectories[-1] if trajectories else None)
         trajectories.append(trajectory)
@@ -62,14 +68,50 @@ def optimize_scenario(scenario: Scenario, out_dir, intervals: int | None = None,
     return OptimalPlan(frame, trajectories, csv, png)
 
 
-def play_optimal(scenario: Scenario, out_dir, echo=print) -> OptimalPlan | None:
+def progress_printer(targets: int, stream=None):
+    """A `progress` for optimize_scenario: says that the NLP is being built, then prints
+    'optimizing: target 1/2, 40 IPOPT iterations, 6.1 s' to stderr as IPOPT goes, rewritten
+    in place on a terminal, a line each otherwise."""
+    import sys
+    import time
+
+    stream = stream or sys.stderr
+    started = time.perf_counter()
+    live = stream.isatty()
+    stream.write(f"optimizing {targets} target(s): building the collocation NLP\n")
+
+    def show(number, iterations):
+        text = (f"optimizing: target {number}/{targets}, {iterations} IPOPT iterations, "
+                f"{time.perf_counter() - started:.1f} s")
+        stream.write(f"\r{text}\x1b[K" if live else text + "\n")
+        stream.flush()
+
+    return show
+
+
+def end_progress(stream=None) -> None:
+    """End a progress line that progress_printer rewrote in place on a terminal."""
+    import sys
+
+    stream = stream or sys.stderr
+    if stream.isatty():
+        stream.write("\r\x1b[K")
+        stream.flush()
+
+
+def play_optimal(scenario: Scenario, out_dir, echo=print, progress=None) -> OptimalPlan | None:
     """Solve the scenario's optimization if a block asks for "@optimal" (a playback file or a
-    cascade's plan), point those blocks at the written plan and return it (else None)."""
+    cascade's plan), point those blocks at the written plan and return it (else None).
+    `progress`: as for optimize_scenario (e.g. progress_printer)."""
     wanting = [(block, key) for block in scenario.blocks for key in ("file", "plan")
                if block.options.get(key) == OPTIMAL_PLAYBACK]
     if not wanting:
         return None
-    plan = optimize_scenario(scenario, out_dir)
+    try:
+        plan = optimize_scenario(scenario, out_dir, progress=progress)
+    finally:
+        if progress is not None:
+            end_progress()
     for block, key in wanting:
         block.options[key] = str(Path(plan.csv).resolve())
     last = plan.trajectories[-1]
@@ -80,14 +122,25 @@ def play_optimal(scenario: Scenario, out_dir, echo=print) -> OptimalPlan | None:
     return plan
 
 
-def reach_report(frame, plan: OptimalPlan) -> str:
-    """Final co-simulated tip against the OCP's prediction and the target (mm)."""
+def reach_summary(frame, plan: OptimalPlan) -> dict:
+    """The final co-simulated tip (m) against the OCP's prediction and the target: the
+    distances in m; None values when the arm's tip_position is not recorded."""
     columns = [f"arm.tip_position[{k}]" for k in (1, 2, 3)]
+    target = np.asarray(plan.trajectories[-1].target.tip)
     if not all(c in frame.columns for c in columns):
-        return "reach: the arm's tip_position is not recorded; add it to [outputs] signals"
+        return {"target_m": target.tolist(), "tip_m": None, "from_prediction_m": None,
+                "from_target_m": None}
     tip = frame[columns].iloc[-1].to_numpy(dtype=float)
     predicted = plan.trajectories[-1].tip[-1]
-    target = np.asarray(plan.trajectories[-1].target.tip)
-    return (f"reach: co-simulated tip {np.round(tip * 1e3, 2).tolist()} mm; "
-            f"{np.linalg.norm(tip - predicted) * 1e3:.3f} mm from the OCP prediction, "
-            f"{np.linalg.norm(tip - target) * 1e3:.3f} mm from the target")
+    return {"target_m": target.tolist(), "tip_m": tip.tolist(),
+            "from_prediction_m": float(np.linalg.norm(tip - predicted)),
+            "from_target_m": float(np.linalg.norm(tip - target))}
+
+
+def format_reach(reach: dict) -> str:
+    """reach_summary as one line in mm."""
+    if reach["tip_m"] is None:
+        return "reach: the arm's tip_position is not recorded; add it to [outputs] signals"
+    return (f"reach: co-simulated tip {np.round(np.array(reach['tip_m']) * 1e3, 2).tolist()} mm; "
+            f"{reach['from_prediction_m'] * 1e3:.3f} mm from the OCP prediction, "
+            f"{reach['from_target_m'] * 1e3:.3f} mm from the target")

@@ -5,7 +5,7 @@ when a plant is asked for: a scenario that needs none starts stepping without th
 
 from __future__ import annotations
 
-from ..units import to_si
+from ..units import P_ATM, to_si
 from .spec import Scenario, ScenarioError
 
 ARM_COMPONENTS = ("arm", "arm_section")
@@ -16,8 +16,9 @@ def _registry_units(scenario: Scenario, kinds) -> list:
     return [c for c in scenario.components if c.component in kinds]
 
 
-def _build_keywords(scenario: Scenario, component) -> dict:
-    """The component's build table in SI (units such as '701.325kPa' converted)."""
+def build_keywords(scenario: Scenario, component) -> dict:
+    """The component's build table in SI (units such as '701.325kPa' converted); a unit
+    error names the file and components.<name>.build.<key>."""
     return {key: to_si(value, f"{scenario.path}: components.{component.name}.build.{key}")
             for key, value in component.build.items()}
 
@@ -34,7 +35,7 @@ def arm_build(scenario: Scenario, unit: str | None = None, field: str = "arm") -
     from ..arm.build import ArmBuild
 
     component = chosen[0]
-    keywords = _build_keywords(scenario, component)
+    keywords = build_keywords(scenario, component)
     if component.component == "arm_section":
         keywords["n_sections"] = 1
     return ArmBuild.from_keywords(keywords, f"{scenario.path}: components.{component.name}.build")
@@ -42,7 +43,9 @@ def arm_build(scenario: Scenario, unit: str | None = None, field: str = "arm") -
 
 def supply_pressure(scenario: Scenario, unit: str | None = None, field: str = "supply") -> float | None:
     """Absolute pressure (Pa) of the scenario's regulated supply `unit` (default: its only
-    one); None when the scenario has no regulated supply and none is asked for."""
+    one) as the arm's supply; None when the scenario has no regulated supply and none is
+    asked for. Refused outside the arm's 0-621 kPa gauge (pamarm.arm.statics.P_MAX_GAUGE):
+    the PAMs' force laws are measured only up to there, and the arm FMU's p[k] stops at it."""
     supplies = _registry_units(scenario, (SUPPLY_COMPONENT,))
     chosen = [c for c in supplies if unit is None or c.name == unit]
     if unit is None and not supplies:
@@ -51,10 +54,18 @@ def supply_pressure(scenario: Scenario, unit: str | None = None, field: str = "s
         raise ScenarioError(scenario.path, field, unit,
                             f"the name of one regulated supply of the scenario "
                             f"({[c.name for c in supplies] or 'none'})")
+    from ..arm.statics import P_MAX_GAUGE
     from ..components.pneumatics import DEFAULT_SUPPLY_PRESSURE
 
-    keywords = _build_keywords(scenario, chosen[0])
-    return float(keywords.get("pressure", DEFAULT_SUPPLY_PRESSURE))
+    component = chosen[0]
+    pressure = float(build_keywords(scenario, component).get("pressure", DEFAULT_SUPPLY_PRESSURE))
+    if not P_ATM <= pressure <= P_ATM + P_MAX_GAUGE:
+        raise ScenarioError(scenario.path, f"components.{component.name}.build.pressure",
+                            component.build.get("pressure", pressure),
+                            f"an absolute pressure in [{P_ATM:g}, {P_ATM + P_MAX_GAUGE:g}] Pa: "
+                            f"0-{P_MAX_GAUGE / 1e3:g} kPa gauge, the range the seed tests the "
+                            "arm's PAMs in")
+    return pressure
 
 
 def scenario_plant(scenario: Scenario, arm: str | None = None, supply: str | None = None,

@@ -1,21 +1,23 @@
-"""Run a scenario: solve its optimal reaches if it plays them, build missing FMUs (cached),
-assemble the graph, co-simulate, write results, plots and a summary. This is what
-`pamarm run scenarios/<name>.toml` does.
+"""Run a scenario: check its inputs, build missing FMUs (cached), solve its optimal reaches
+if it plays them, assemble the graph, co-simulate, write results, plots and a summary. This
+is what `pamarm run scenarios/<name>.toml` does.
 """
 
 import math
+import sys
 from pathlib import Path
 
 from ..cosim.blocks import Constant
 from ..cosim.failures import CosimError
 from ..cosim.graph import System
 from ..cosim.master import Master
-from ..cosim.recorder import summary, write_results
+from ..cosim.recorder import format_summary, incomplete_marker, write_results
 from ..cosim.slaves import FmuSlave
-from ..errors import InputError, require_integer
-from ..units import to_si
+from ..errors import require_integer
 from .blocks import make_block
-from .optimal import play_optimal, reach_report
+from .checks import check_run, check_signals
+from .optimal import format_reach, play_optimal, progress_printer, reach_summary
+from .plant import build_keywords
 from .plots import make_plots
 from .spec import Scenario, ScenarioError
 
@@ -33,7 +35,7 @@ def fmu_paths(scenario: Scenario) -> dict:
         except ImportError:
             raise ScenarioError(scenario.path, f"components.{component.name}.component", component.component,
                                 "an FMU file: the FMU builder pamarm.fmu.build_fmu is not installed") from None
-        keywords = {k: to_si(v, f"components.{component.name}.build.{k}") for k, v in component.build.items()}
+        keywords = build_keywords(scenario, component)
         key = (component.component, component.fmi_version, repr(sorted(keywords.items())))
         if key not in built:
             built[key] = Path(build_fmu(component.component, fmi_version=component.fmi_version, **keywords))
@@ -75,58 +77,114 @@ def master_for(scenario: Scenario, system: System) -> Master:
                   input_derivatives=m["input_derivatives"])
 
 
-def run_scenario(scenario: Scenario, out_dir=None, *, plots: bool = True, progress=None, echo=print,
-                 variants=None, stop_time=None) -> list:
-    """Run the variants of a scenario (all, or the indices in `variants`); returns
-    [(label, RunResult, written paths)]. stop_time overrides [master] stop_time (seconds).
+def signal_names(system: System) -> list:
+    """The 'unit.variable' names of every output of the assembled system, in the order the
+    master records them (System.compile lays them out the same way)."""
+    return [f"{element.name}.{variable}" for element in system.elements.values()
+            for variable in element.outputs]
 
-    A failing run writes its results up to the failure (marked incomplete), then the
-    CosimError propagates (the CLI prints it and exits with status 2).
+
+def run_scenario(scenario: Scenario, out_dir=None, *, plots: bool = True, progress=None, echo=print,
+                 variants=None, stop_time=None, note=None, report=None) -> list:
+    """Run the variants of a scenario (all, or the indices in `variants`); returns
+    [(label, RunResult, written paths)]. stop_time overrides [master] stop_time ('0.5s' or
+    seconds). `echo` gets the text report of each run, `report` (optional) its summary dict
+    (run_summary), `note` (optional) what has finished and where, as the runs go.
+
+    Bad input is refused before any work (scenarios.checks.check_run): the FMU builds, then
+    the optimization, then the simulation, whose signals and plots are checked once the
+    system is assembled. A run that fails or is interrupted (Ctrl-C) writes its results up
+    to then, marked incomplete (write_results: attrs and <stem>.incomplete), tells `note`,
+    and the CosimError or KeyboardInterrupt propagates (the CLI exits with 2 or 130).
     """
-    out_dir = Path(out_dir or scenario.outputs["directory"])
-    runs = []
-    every = scenario.variants()
+    note = note or (lambda text: None)
+    base = scenario if stop_time is None else scenario.stopping_at(stop_time)
+    every = base.variants()
     chosen = range(len(every)) if variants is None else list(variants)
     for index in chosen:
         require_integer("variants", index, 0, len(every) - 1, expected=f"variant indices 0..{len(every) - 1}")
+    check_run([every[i][1] for i in chosen], out_dir)
+    out_dir = Path(out_dir or scenario.outputs["directory"])
+    runs = []
     for label, variant in (every[i] for i in chosen):
-        if stop_time is not None:
-            if not stop_time > variant.master["start_time"]:
-                raise InputError("stop_time", stop_time, "a time after the scenario's start_time")
-            variant.master["stop_time"] = float(stop_time)
-        optimal = play_optimal(variant, out_dir, echo)
+        name = label or variant.name
+        note(_finished(runs, len(chosen), out_dir) + f"; {name} not started")
         paths = fmu_paths(variant)
+        optimal = play_optimal(variant, out_dir, echo, _optimizer_progress(variant, progress))
         system = build_system(variant, paths)
+        check_signals(variant, signal_names(system))
         stem = out_dir / (label or "result")
         m = variant.master
         try:
             result = master_for(variant, system).run(m["stop_time"], m["start_time"],
                                                      output_interval=m["output_interval"],
                                                      signals=variant.outputs["signals"], progress=progress)
-        except CosimError as error:
+        except (CosimError, KeyboardInterrupt) as error:
             if hasattr(error, "result"):
                 written = write_results(error.result.frame, stem, variant.outputs["formats"])
-                echo(f"run {label or variant.name} stopped; results up to t={error.time:.6g} s written "
-                     f"(incomplete) to {', '.join(map(str, written))}")
+                stopped = error.result.stats["steps"] * m["step"] + m["start_time"]
+                text = (f"{name} stopped at t={stopped:.6g} s, its results up to then written "
+                        f"to {', '.join(map(str, written))}, marked by {incomplete_marker(stem)}")
+                note(_finished(runs, len(chosen), out_dir) + f"; {text}")
+                if isinstance(error, CosimError):
+                    echo(f"run {text}")
             raise
         written = write_results(result.frame, stem, variant.outputs["formats"])
         if plots:
             written += make_plots(variant, result.frame, stem)
         runs.append((label, result, written))
-        echo(_report(label or variant.name, result, written))
-        if optimal is not None:
-            echo(reach_report(result.frame, optimal))
+        summary = run_summary(name, result, written, optimal)
+        echo(format_run(summary, result.frame))
+        if report is not None:
+            report(summary)
+    note(_finished(runs, len(chosen), out_dir))
     return runs
 
 
-def _report(label, result, written):
-    s = result.stats
-    table = summary(result.frame)
-    lines = [f"== {label}: {s['steps']} steps of {s['step_size']:g} s ({s['algorithm']}"
-             f"{', iterated' if s['iterate'] else ''}), {s['wall_time']:.3g} s wall, "
-             f"{s['real_time_factor']:.3g} x real time",
-             table.to_string(float_format=lambda v: f"{v:.6g}", max_rows=40),
-             "written: " + ", ".join(str(p) for p in written)]
+def _optimizer_progress(scenario: Scenario, progress):
+    """The optimizer's progress lines (optimal.progress_printer) as the master's progress bar
+    is shown: with progress=True, or by default on a terminal; None otherwise."""
+    if scenario.optimization is None or progress is False:
+        return None
+    if progress or (progress is None and sys.stderr.isatty()):
+        return progress_printer(len(scenario.optimization["targets"]))
+    return None
+
+
+def _finished(runs, total, out_dir) -> str:
+    return f"{len(runs)}/{total} run(s) finished, written to {out_dir}"
+
+
+def run_summary(name: str, result, written, optimal=None) -> dict:
+    """What `pamarm run --json` prints for one run: final values (SI) with their units,
+    files written, steps, wall time, real-time factor, and for a played optimal reach the
+    co-simulated tip against the OCP's prediction and the target (reach_summary)."""
+    frame, stats = result.frame, result.stats
+    units = frame.attrs.get("units", {})
+    final = frame.iloc[-1]
+    summary = {
+        "run": name,
+        "complete": bool(result.complete),
+        "steps": stats["steps"], "step_s": stats["step_size"],
+        "wall_time_s": stats["wall_time"], "real_time_factor": stats["real_time_factor"],
+        "final": {column: float(final[column]) for column in frame.columns if column != "time"},
+        "units": {column: units.get(column) or "1" for column in frame.columns},
+        "written": [str(path) for path in written],
+    }
+    if optimal is not None:
+        summary["reach"] = reach_summary(frame, optimal)
+    return summary
+
+
+def format_run(summary: dict, frame) -> str:
+    """The text report of a run: its stats, every signal's values (format_summary), the
+    reach where there is one, and the files written."""
+    lines = [f"== {summary['run']}: {summary['steps']} steps of {summary['step_s']:g} s, "
+             f"{summary['wall_time_s']:.3g} s wall, {summary['real_time_factor']:.3g} x real time",
+             format_summary(frame)]
+    if "reach" in summary:
+        lines.append(format_reach(summary["reach"]))
+    lines.append("written: " + ", ".join(summary["written"]))
     return "\n".join(lines)
 
 

@@ -9,13 +9,12 @@ Every validation error names the file, the key and what was expected.
 
 import copy
 import itertools
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError, require_bool, require_integer
-from ..units import P_ATM, conversion, parse_unit, quantity
+from ..units import P_ATM, conversion, parse_quantity, parse_unit, quantity
 
 OPTIMAL_PLAYBACK = "@optimal"
 """playback file = "@optimal": play what `pamarm optimize` computes for the [optimization]
@@ -29,6 +28,13 @@ PLOT_KINDS = ("timeseries", "xy", "arm3d", "animation")
 DEFAULT_FPS = 10
 """Frames per second of simulated time (and of playback) of an "animation" plot."""
 MAX_FPS = 50
+MAX_STEPS = 100_000_000
+"""Most communication steps of one run: about an hour at the valve-step scenario's 26 000
+steps/s, four at the three-section arm's 7 000. A step or stop time past it is a typo
+('1ns', '1e9s'), refused before anything is built."""
+MAX_ROWS = 1_000_000
+"""Most recorded rows of one run (one per output interval): 1.4 GB in memory for the ~170
+signals the three-section scenario records. A longer run sets master.output_interval."""
 _TOP_KEYS = {"scenario", "master", "components", "blocks", "connections", "payload", "outputs",
              "plots", "optimization", "variants"}
 
@@ -112,6 +118,47 @@ class Scenario:
             _assign(data, key, value, self.path, origin)
         return parse_scenario(data, self.path)
 
+    def stopping_at(self, value, field: str = "stop_time") -> "Scenario":
+        """The scenario, variants included, with master.stop_time replaced by `value` ('0.5s'
+        or seconds), checked as the file's stop time is (after start_time, within MAX_STEPS
+        and MAX_ROWS); errors name `field` (e.g. the command-line option --stop-time)."""
+        seconds = _quantity_seconds(self.path, field, value)
+        if not seconds > self.master["start_time"]:
+            raise ScenarioError(self.path, field, value,
+                                f"a time after the scenario's start_time ({self.master['start_time']:g} s)")
+        check_run_length(self.path, {**self.master, "stop_time": seconds}, (field, value), (field, value))
+        data = copy.deepcopy(self.data)
+        data.setdefault("master", {})["stop_time"] = seconds
+        return parse_scenario(data, self.path)
+
+
+def check_run_length(source, master: dict, too_long: tuple, stop: tuple) -> None:
+    """Refuse, before anything is built, a run that takes more than MAX_STEPS steps or
+    records more than MAX_ROWS rows (the master would allocate them all), or whose span is
+    not a whole number of steps.
+
+    `master` is a parsed [master] table (seconds). The errors name (key, value as written):
+    `too_long` for too many steps or rows (the step, or a stop time given on the command
+    line), `stop` for a span that is not a whole number of steps; too many rows name
+    master.output_interval when the scenario sets one.
+    """
+    step, span = master["step"], master["stop_time"] - master["start_time"]
+    steps = span / step
+    if steps > MAX_STEPS:
+        raise ScenarioError(source, *too_long,
+                            f"at most {MAX_STEPS:.0e} communication steps per run "
+                            f"({span:g} s in steps of {step:g} s are {steps:.3g})")
+    if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+        raise ScenarioError(source, *stop, f"start_time + a whole number of steps of {step:g} s")
+    interval = master["output_interval"] or step
+    rows = steps / round(interval / step) + 1
+    if rows > MAX_ROWS:
+        named = ("master.output_interval", interval) if master["output_interval"] else too_long
+        raise ScenarioError(source, *named,
+                            f"at most {MAX_ROWS:.0e} recorded rows per run ({span:g} s every "
+                            f"{interval:g} s are {rows:.3g}): a shorter run or a longer "
+                            f"master.output_interval")
+
 
 def _slug(value) -> str:
     text = str(value) if not isinstance(value, list) else f"list{len(value)}"
@@ -171,6 +218,9 @@ def load_scenario(path) -> Scenario:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError(path, "(syntax)", str(error), "valid TOML") from None
+    if not data:
+        raise ScenarioError(path, "(file)", "", "a scenario (the file is empty; scenarios/README.md "
+                            "lists the keys)")
     return parse_scenario(data, path)
 
 
@@ -243,6 +293,14 @@ def _parse_master(source, table):
         raise ScenarioError(source, "master.input_derivatives", derivatives, "true, false or a list of unit names")
     if result["stop_time"] <= result["start_time"]:
         raise ScenarioError(source, "master.stop_time", table["stop_time"], "a time after start_time")
+    interval = result["output_interval"]
+    if interval is not None:
+        multiple = interval / result["step"]
+        if multiple < 1 or abs(multiple - round(multiple)) > 1e-6 * multiple:
+            raise ScenarioError(source, "master.output_interval", table["output_interval"],
+                                f"a whole multiple of the step ({result['step']:g} s)")
+    check_run_length(source, result, ("master.step", table.get("step", "1ms")),
+                     ("master.stop_time", table["stop_time"]))
     return result
 
 
@@ -425,7 +483,7 @@ DEFAULT_INTERVALS = 50
 
 def _parse_optimization(source, table):
     """The [optimization] table: targets in time order (time in s, tip_position in m or
-    section_angles), intervals an integer >= 2."""
+    section_angles, key: where the file has it, for messages), intervals an integer >= 2."""
     if table is None:
         return None
     table = _table(source, "optimization", table)
@@ -444,11 +502,10 @@ def _parse_optimization(source, table):
         angles = target.get("section_angles")
         if position is None and angles is None:
             raise ScenarioError(source, key, sorted(target), "tip_position = [x, y, z] or section_angles")
-        if position is not None and (not isinstance(position, list) or len(position) != 3
-                                     or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                and math.isfinite(v) for v in position)):
-            raise ScenarioError(source, f"{key}.tip_position", position, "three finite numbers in m")
-        parsed.append({**target, "time": _quantity_seconds(source, f"{key}.time", target["time"])})
+        parsed.append({**target, "time": _quantity_seconds(source, f"{key}.time", target["time"]),
+                       "key": key})
+        if position is not None:
+            parsed[-1]["tip_position"] = _tip_position(source, f"{key}.tip_position", position)
     parsed.sort(key=lambda t: t["time"])
     for earlier, later in zip(parsed, parsed[1:]):
         if later["time"] == earlier["time"]:
@@ -457,6 +514,19 @@ def _parse_optimization(source, table):
     intervals = _checked(source, require_integer, "optimization.intervals",
                          table.get("intervals", DEFAULT_INTERVALS), 2)
     return {"targets": parsed, "intervals": intervals}
+
+
+def _tip_position(source, key, position) -> list:
+    """[x, y, z] in m from three lengths (numbers in m or strings such as '10cm')."""
+    if not isinstance(position, list) or len(position) != 3:
+        raise ScenarioError(source, key, position, "three lengths [x, y, z] (m, or e.g. '10cm')")
+    lengths = []
+    for k, value in enumerate(position):
+        try:
+            lengths.append(parse_quantity(value, "length", f"{key}[{k}]"))
+        except InputError as error:
+            raise ScenarioError(source, error.field, error.value, error.expected) from None
+    return lengths
 
 
 def block_value(block: BlockSpec, key: str, default=None, unit_key="unit"):

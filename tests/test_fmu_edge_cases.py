@@ -135,8 +135,8 @@ def test_an_input_out_of_its_range_is_refused_naming_it(version, component, name
     name the input. Both refuse the value with the input's name and valid range."""
     fmu = _started(build_fmu(component, version))
     message = _refused(fmu, lambda f: fmu.set(name, 1e12))
-    assert (f"{REAL_TYPE[version]} input {name}=1e+12 {unit} is above its maximum {maximum:g} "
-            f"{unit} (valid range [0, {maximum:g}] {unit})") in message
+    assert (f"{name}=1e+12 {unit} is above its maximum {maximum:g} {unit} "
+            f"({REAL_TYPE[version]} input, valid range [0, {maximum:g}] {unit})") in message
     fmu.free()
 
 

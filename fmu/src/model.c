@@ -248,21 +248,22 @@ void model_reset(Instance *inst)
 }
 
 /* Refuse a value that is not finite or outside [min, max] (-HUGE_VAL/HUGE_VAL: unbounded),
- * naming the variable with its kind ("input"), its FMI type, its unit ("" when dimensionless)
- * and the valid range: "arm: Real input p[1]=1e+12 Pa is above its maximum 722325 Pa (valid
+ * naming the variable, its unit ("" when dimensionless), its FMI type, its kind ("input") and
+ * the valid range: "arm: p[1]=1e+12 Pa is above its maximum 722325 Pa (Real input, valid
  * range [0, 722325] Pa)". */
 static Status check_range(Instance *inst, const char *kind, const char *name, const char *unit,
                           double value, double min, double max)
 {
     const char *space = *unit ? " " : "";
     if (!isfinite(value))
-        return model_error(inst, "%s: %s %s %s=%g is not a finite number", inst->instance_name,
-                           inst->real_type, kind, name, value);
+        return model_error(inst, "%s: %s=%g is not a finite number (%s %s)", inst->instance_name,
+                           name, value, inst->real_type, kind);
     if (value < min || value > max)
-        return model_error(inst, "%s: %s %s %s=%g%s%s is %s its %s %g%s%s (valid range [%g, %g]%s%s)",
-                           inst->instance_name, inst->real_type, kind, name, value, space, unit,
+        return model_error(inst, "%s: %s=%g%s%s is %s its %s %g%s%s (%s %s, valid range [%g, %g]%s%s)",
+                           inst->instance_name, name, value, space, unit,
                            value < min ? "below" : "above", value < min ? "minimum" : "maximum",
-                           value < min ? min : max, space, unit, min, max, space, unit);
+                           value < min ? min : max, space, unit, inst->real_type, kind, min, max,
+                           space, unit);
     return STATUS_OK;
 }
 

@@ -116,6 +116,7 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
         documentation=__doc__,
         default_experiment=(0.0, 2.0, 1e-2),
         tolerance=SOLVER_TOLERANCE,
+        states_are_outputs=True,
     )
 
 

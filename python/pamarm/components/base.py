@@ -91,6 +91,10 @@ class Component:
     tolerance: float = 1e-6
     """Default relative tolerance of the FMU's co-simulation solver (solver_tolerance's start
     value and the DefaultExperiment tolerance)."""
+    states_are_outputs: bool = False
+    """Whether the FMU declares the states as outputs too (causality output instead of local),
+    so that importers let a system connect them: the arm's PAM length rates qd[k] drive the
+    chambers' L_dot. Components whose states have output copies (a chamber's p) leave it off."""
 
     def __post_init__(self):
         names = [v.name for v in self.all_variables()]

@@ -1,4 +1,5 @@
-"""Run an FMI 2 CS FMU in the independent importers ecos (ecospy) and libcosim (libcosimpy).
+"""Run an FMI 2 CS FMU, or a whole system as an SSP archive, in the independent importers
+ecos (ecospy) and libcosim (libcosimpy).
 
 Each run happens in a subprocess: a crash of an importer cannot take the caller down,
 and ecos gets libtbb.so.12 (from the tbb wheel) on LD_LIBRARY_PATH. Both return the
@@ -31,11 +32,28 @@ def run_importer(importer: str, path, stop_time: float, step_size: float,
                  start_values: dict | None = None, outputs: list | None = None,
                  timeout: float = 300.0) -> dict:
     """Simulate the FMU in importer from 0 to stop_time; return {"time": ..., name: array}."""
+    return _run_request({"importer": importer, "path": str(Path(path).resolve()),
+                         "stop_time": stop_time, "step_size": step_size,
+                         "start_values": start_values or {}, "outputs": outputs or []}, timeout)
+
+
+def run_ssp(importer: str, path, stop_time: float, step_size: float, outputs: list,
+            parameter_set: str, timeout: float = 300.0) -> dict:
+    """Simulate an SSP archive (pamarm.scenarios.ssp.export_ssp) in importer for stop_time
+    from its DefaultExperiment's start; outputs are "unit.variable" names. ecos takes
+    step_size and applies parameter_set at init; libcosim takes the step and the parameter
+    values from the SSD itself (step_size only sets how many steps make stop_time). Returns
+    {"time": ..., name: array} after every step."""
+    return _run_request({"importer": importer, "ssp": str(Path(path).resolve()),
+                         "stop_time": stop_time, "step_size": step_size, "outputs": outputs,
+                         "parameter_set": parameter_set}, timeout)
+
+
+def _run_request(request: dict, timeout: float) -> dict:
+    """Run one request in a subprocess (python -m pamarm.fmu.importers) and parse its result."""
+    importer = request["importer"]
     if importer not in IMPORTERS:
         raise InputError("importer", importer, f"one of {IMPORTERS}")
-    request = {"importer": importer, "path": str(Path(path).resolve()), "stop_time": stop_time,
-               "step_size": step_size, "start_values": start_values or {},
-               "outputs": outputs or []}
     env = dict(os.environ, LD_LIBRARY_PATH=_library_path())
     result = subprocess.run([sys.executable, "-m", "pamarm.fmu.importers", json.dumps(request)],
                             capture_output=True, text=True, env=env, timeout=timeout)
@@ -97,11 +115,50 @@ def _run_libcosimpy(request: dict) -> dict:
     return {"time": times, **rows}
 
 
+def _run_ssp_ecospy(request: dict) -> dict:
+    from ecospy import EcosSimulation
+    simulation = EcosSimulation(step_size=request["step_size"], ssp_path=request["ssp"])
+    simulation.init(parameter_set=request["parameter_set"])
+    names = {name: name.replace(".", "::", 1) for name in request["outputs"]}
+    times, rows = [], {name: [] for name in names}
+    for _ in range(int(round(request["stop_time"] / request["step_size"]))):
+        simulation.step()
+        times.append(simulation.get_time())
+        for name, identifier in names.items():
+            rows[name].append(simulation.get_real(identifier))
+    simulation.terminate()
+    simulation.free()
+    return {"time": times, **rows}
+
+
+def _run_ssp_libcosimpy(request: dict) -> dict:
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    execution = CosimExecution.from_ssp_file(ssp_path=request["ssp"])
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    read = []   # (name, slave index, value reference)
+    for name in request["outputs"]:
+        unit, _, variable = name.partition(".")
+        index = execution.slave_index_from_instance_name(unit)
+        references = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+        read.append((name, index, references[variable]))
+    times, rows = [], {name: [] for name in request["outputs"]}
+    for k in range(int(round(request["stop_time"] / request["step_size"]))):
+        if not execution.step():
+            raise PamarmError(f"libcosim step {k} failed")
+        times.append((k + 1) * request["step_size"])
+        for name, index, reference in read:
+            rows[name].append(observer.last_real_values(index, [reference])[0])
+    return {"time": times, **rows}
+
+
 def main(argv=None) -> int:
     """Subprocess entry point: one JSON request in argv, one JSON result line on stdout."""
     request = json.loads((argv or sys.argv[1:])[0])
-    runner = {"ecospy": _run_ecospy, "libcosimpy": _run_libcosimpy}[request["importer"]]
-    print(json.dumps(runner(request)))
+    runners = ({"ecospy": _run_ssp_ecospy, "libcosimpy": _run_ssp_libcosimpy} if "ssp" in request
+               else {"ecospy": _run_ecospy, "libcosimpy": _run_libcosimpy})
+    print(json.dumps(runners[request["importer"]](request)))
     return 0
 
 

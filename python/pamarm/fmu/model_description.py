@@ -78,8 +78,10 @@ def _unit_definitions(component: Component, layout) -> str:
     return "\n".join(lines)
 
 
-def _variable_attributes(role: str, variable: Variable, state_ref):
-    """(causality, variability, initial, type attributes) of one variable."""
+def _variable_attributes(role: str, variable: Variable, state_ref, states_are_outputs: bool):
+    """(causality, variability, initial, type attributes) of one variable; the states have
+    causality output when the component says so (Component.states_are_outputs: FMI 2 and 3
+    allow a continuous state to be an output), else local."""
     real = {"unit": variable.unit if variable.unit != "1" else None,
             "displayUnit": variable.display_unit}
     if role in ("state", "input", "parameter", "tolerance"):
@@ -92,7 +94,7 @@ def _variable_attributes(role: str, variable: Variable, state_ref):
     if role == "derivative":
         real["derivative"] = state_ref
     causality, variability, initial = {
-        "state": ("local", "continuous", "exact"),
+        "state": ("output" if states_are_outputs else "local", "continuous", "exact"),
         "derivative": ("local", "continuous", "calculated"),
         "input": ("input", "continuous", None),
         "output": ("output", "continuous", "calculated"),
@@ -154,7 +156,8 @@ def model_description(component: Component, fmi_version: int, model_identifier: 
         if role == "derivative":
             state_vr = state_refs[vr - 1 - component.n_x]
             state_ref = index_of[state_vr] if fmi_version == 2 else state_vr
-        causality, variability, initial, real = _variable_attributes(role, variable, state_ref)
+        causality, variability, initial, real = _variable_attributes(
+            role, variable, state_ref, component.states_are_outputs)
         common = _attributes(name=variable.name, valueReference=vr, description=variable.description,
                              causality=causality, variability=variability, initial=initial)
         if fmi_version == 2:
@@ -168,11 +171,17 @@ def model_description(component: Component, fmi_version: int, model_identifier: 
 
 
 def _model_structure(component, layout, fmi_version, index_of, dependencies) -> str:
-    """Outputs, derivatives and initial unknowns with their dependencies on states and inputs."""
+    """Outputs, derivatives and initial unknowns with their dependencies on states and inputs.
+    A state that is an output depends on itself only; it is no initial unknown (its initial
+    value is exact)."""
     knowns = [vr for vr, role, _ in layout if role in ("state", "input")]
+    states = [vr for vr, role, _ in layout if role == "state"]
     derivatives = [vr for vr, role, _ in layout if role == "derivative"]
-    outputs = [vr for vr, role, _ in layout if role == "output"]
-    unknown_deps = dict(zip(derivatives + outputs, dependencies))
+    computed = [vr for vr, role, _ in layout if role == "output"]
+    unknown_deps = dict(zip(derivatives + computed, dependencies))
+    state_outputs = states if component.states_are_outputs else []
+    unknown_deps.update({vr: [knowns.index(vr)] for vr in state_outputs})
+    outputs = state_outputs + computed
 
     def ref(vr):
         return index_of[vr] if fmi_version == 2 else vr
@@ -186,7 +195,7 @@ def _model_structure(component, layout, fmi_version, index_of, dependencies) -> 
     lines = ["  <ModelStructure>"]
     if fmi_version == 2:
         for tag, group, with_deps in (("Outputs", outputs, True), ("Derivatives", derivatives, True),
-                                      ("InitialUnknowns", sorted(outputs + derivatives), False)):
+                                      ("InitialUnknowns", sorted(computed + derivatives), False)):
             if group:
                 lines.append(f"    <{tag}>")
                 lines.extend(element(None, vr, with_deps) for vr in group)
@@ -194,7 +203,7 @@ def _model_structure(component, layout, fmi_version, index_of, dependencies) -> 
     else:
         lines.extend(element("Output", vr) for vr in outputs)
         lines.extend(element("ContinuousStateDerivative", vr) for vr in derivatives)
-        lines.extend(element("InitialUnknown", vr, False) for vr in sorted(outputs + derivatives))
+        lines.extend(element("InitialUnknown", vr, False) for vr in sorted(computed + derivatives))
     lines.append("  </ModelStructure>")
     return "\n".join(lines)
 

@@ -1,7 +1,13 @@
 """A scenario as an SSP archive (System Structure and Parameterization 1.0) for OMSimulator,
 libcosim and ecos: SystemStructure.ssd, the FMUs in resources/, start values as parameter
-bindings, unit conversions as linear transformations."""
+bindings, unit conversions as linear transformations, the master's step and stop time in the
+DefaultExperiment.
 
+What SSP 1.0 has no place for (the Gauss-Seidel order, input derivatives, iteration, step
+multiples) is named in a warning: importers then run every FMU in parallel at one step
+(Jacobi), so their results equal `pamarm run` with `algorithm = "jacobi"`."""
+
+import sys
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -13,39 +19,83 @@ from .spec import Scenario
 SSP_PARAMETER_SET = "start"
 """Name of every component's parameter set in an exported SSP (ecos applies one name at init)."""
 
+NAMESPACES = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+              "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+              "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+              "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}
+"""XML namespaces of the SSD with the prefixes importers expect literally (libcosim matches
+the prefixed tag names, e.g. osp:FixedStepAlgorithm)."""
 
-def export_ssp(scenario: Scenario, fmu_paths: dict, out_path) -> Path:
+OSP_ANNOTATION = "com.opensimulationplatform"
+"""Annotation type of the DefaultExperiment's step size: the Open Simulation Platform's
+<osp:Algorithm><osp:FixedStepAlgorithm baseStepSize=.../>, which libcosim reads (SSP 1.0's
+DefaultExperiment has start and stop times only)."""
+
+
+def _warn_on_stderr(message: str) -> None:
+    print(f"pamarm: warning: {message}", file=sys.stderr)
+
+
+def master_settings_lost(scenario: Scenario) -> list:
+    """The scenario's co-simulation settings an SSP cannot carry, one sentence each naming the
+    setting: importers step all FMUs in parallel at one step, without input derivatives."""
+    master = scenario.master
+    lost = []
+    if master["algorithm"] != "jacobi":
+        order = f" with order {master['order']}" if master["order"] else ""
+        lost.append(f"master.algorithm = {master['algorithm']!r}{order}: SSP has no master "
+                    "algorithm; importers step every FMU in parallel (Jacobi), so compare with "
+                    "algorithm = \"jacobi\"")
+    if master["input_derivatives"]:
+        lost.append(f"master.input_derivatives = {master['input_derivatives']!r}: SSP cannot ask "
+                    "an importer to hand the FMUs input derivatives")
+    if master["iterate"]:
+        lost.append("master.iterate = true (with rtol, atol, max_iterations): SSP cannot ask an "
+                    "importer to repeat a step until the coupling converges")
+    lost += [f"components.{c.name}.step_multiple = {c.step_multiple}: the SSP steps every FMU at "
+             "the master step" for c in scenario.components if c.step_multiple != 1]
+    return lost
+
+
+def export_ssp(scenario: Scenario, fmu_paths: dict, out_path, warn=_warn_on_stderr) -> Path:
     """Write the scenario as an SSP archive: SystemStructure.ssd, the FMUs in resources/, the
-    start values as parameter bindings, unit conversions as linear transformations.
+    start values as parameter bindings, unit conversions as linear transformations, the
+    master's start and stop time and (as an OSP annotation) its step in the DefaultExperiment.
 
     Only constant blocks can be expressed (as parameter bindings of the inputs they drive);
-    other Python blocks raise InputError naming them. Every component's bindings form a
-    parameter set named SSP_PARAMETER_SET, so ecos applies them all with
-    `init(parameter_set="start")`.
+    other Python blocks raise InputError naming them. The connections are checked as `pamarm
+    run` checks them (names, units: one-line errors), and each must start at an output of its
+    FMU (SSP connects outputs only). Every component's bindings form a parameter set named
+    SSP_PARAMETER_SET, so ecos applies them all with `init(parameter_set="start")`. The master
+    settings an SSP cannot carry (master_settings_lost) go to `warn`, one message each.
     """
-    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
-          "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
-          "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+    ns = NAMESPACES
     for prefix, uri in ns.items():
         ET.register_namespace(prefix, uri)
-    constants = {s.name: s for s in scenario.blocks if s.type == "constant"}
+    constants = {s.name for s in scenario.blocks if s.type == "constant"}
     others = [s.name for s in scenario.blocks if s.type != "constant"]
     if others:
         raise InputError("ssp export", others, "a scenario whose blocks are all constants (Python blocks have no FMU)")
     from fmpy import read_model_description
 
+    from .runner import build_system
+
+    system = build_system(scenario, fmu_paths)
+    system.compile()
     descriptions = {c.name: read_model_description(str(fmu_paths[c.name])) for c in scenario.components}
+    _require_outputs(scenario, descriptions)
+    for message in master_settings_lost(scenario):
+        warn(message)
     root = ET.Element(f"{{{ns['ssd']}}}SystemStructureDescription", {"version": "1.0", "name": scenario.name})
-    system = ET.SubElement(root, f"{{{ns['ssd']}}}System", {"name": scenario.name})
-    elements = ET.SubElement(system, f"{{{ns['ssd']}}}Elements")
+    system_element = ET.SubElement(root, f"{{{ns['ssd']}}}System", {"name": scenario.name})
+    elements = ET.SubElement(system_element, f"{{{ns['ssd']}}}Elements")
     bound = {c.name: dict(c.start) for c in scenario.components}
     for link in scenario.connections:
         unit, _, variable = link.source.partition(".")
         if unit in constants:
-            block = constants[unit]
-            values = block.options.get("values", {"value": block.options.get("value")})
             target_unit, _, target_var = link.target.partition(".")
-            bound[target_unit][target_var] = values[variable] if isinstance(values, dict) else values
+            bound[target_unit][target_var] = _constant_at_target(system.elements[unit], variable,
+                                                                 descriptions, link)
     if scenario.payload:
         unit, _, variable = scenario.payload["target"].partition(".")
         bound[unit][variable] = scenario.payload["mass"]
@@ -81,7 +131,7 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path) -> Path:
                     ET.SubElement(parameter, f"{{{ns['ssv']}}}Boolean", {"value": str(bool(value)).lower()})
                 else:
                     ET.SubElement(parameter, f"{{{ns['ssv']}}}Integer", {"value": str(int(value))})
-    connections = ET.SubElement(system, f"{{{ns['ssd']}}}Connections")
+    connections = ET.SubElement(system_element, f"{{{ns['ssd']}}}Connections")
     for link in scenario.connections:
         start_unit, _, start_var = link.source.partition(".")
         end_unit, _, end_var = link.target.partition(".")
@@ -95,8 +145,14 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path) -> Path:
             ET.SubElement(connection, f"{{{ns['ssc']}}}LinearTransformation",
                           {"factor": repr(scale), "offset": repr(offset)})
     master = scenario.master
-    ET.SubElement(root, f"{{{ns['ssd']}}}DefaultExperiment",
-                  {"startTime": repr(master["start_time"]), "stopTime": repr(master["stop_time"])})
+    experiment = ET.SubElement(root, f"{{{ns['ssd']}}}DefaultExperiment",
+                               {"startTime": repr(master["start_time"]),
+                                "stopTime": repr(master["stop_time"])})
+    annotations = ET.SubElement(experiment, f"{{{ns['ssd']}}}Annotations")
+    annotation = ET.SubElement(annotations, f"{{{ns['ssc']}}}Annotation", {"type": OSP_ANNOTATION})
+    algorithm = ET.SubElement(annotation, f"{{{ns['osp']}}}Algorithm")
+    ET.SubElement(algorithm, f"{{{ns['osp']}}}FixedStepAlgorithm",
+                  {"baseStepSize": repr(master["step"])})
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     with zipfile.ZipFile(out_path, "w", zipfile.ZIP_DEFLATED) as archive:
@@ -104,6 +160,34 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path) -> Path:
         for component in scenario.components:
             archive.write(fmu_paths[component.name], f"resources/{component.name}.fmu")
     return out_path
+
+
+def _require_outputs(scenario: Scenario, descriptions: dict) -> None:
+    """Refuse a connection from an FMU variable that is not an output: `pamarm run` reads an
+    observed local variable, an SSP importer connects outputs only."""
+    for link in scenario.connections:
+        unit, _, variable = link.source.partition(".")
+        if unit not in descriptions:
+            continue
+        causality = next(v.causality for v in descriptions[unit].modelVariables if v.name == variable)
+        if causality != "output":
+            raise InputError(f"connection {link.source} -> {link.target}", link.source,
+                             f"an output of the FMU ({variable} is {causality}: an SSP connects "
+                             "outputs only)")
+
+
+def _constant_at_target(block, output: str, descriptions: dict, link) -> float:
+    """The value a constant block's output gives the FMU input it drives, in the input's unit
+    (the block holds it in its own unit, gauge already added)."""
+    k = block.outputs.index(output)
+    value, unit = float(block.y[k]), block.output_units[k]
+    if unit is None or not link.check_units:
+        return value
+    target, _, variable = link.target.partition(".")
+    md = descriptions[target]
+    target_unit = next(v.unit for v in md.modelVariables if v.name == variable)
+    scale, offset = conversion(unit, target_unit, (), md.unitDefinitions)
+    return scale * value + offset
 
 
 def _link_conversion(descriptions, link):

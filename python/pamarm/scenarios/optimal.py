@@ -29,12 +29,15 @@ class OptimalPlan:
 def reach_problem(scenario: Scenario, intervals: int | None = None, compiled: bool = True,
                   progress=None):
     """The ReachProblem of the scenario: its plant and optimization.intervals (or
-    `intervals`), built after its targets passed checks.check_optimization; `progress` goes
-    to ReachProblem (called with the IPOPT iterations of a solve)."""
+    `intervals`), built after its targets passed checks.check_optimization. `progress` is
+    called with None as the NLP is built, then goes to ReachProblem (called with the IPOPT
+    iterations of a solve)."""
     from ..optimize import ReachProblem
 
     plant = check_optimization(scenario)
     chosen = intervals if intervals is not None else scenario.optimization["intervals"]
+    if progress is not None:
+        progress(None)
     return ReachProblem(plant, chosen, compiled=compiled, progress=progress)
 
 
@@ -46,7 +49,7 @@ def optimize_scenario(scenario: Scenario, out_dir, intervals: int | None = None,
     The targets are checked before the collocation NLP is built (reach_problem: a tip the
     arm cannot hold is refused in about a second). `progress`, if given, is
     called as progress(target number from 1, its IPOPT iterations so far) every
-    PROGRESS_ITERATIONS iterations.
+    PROGRESS_ITERATIONS iterations (iterations None while the NLP is built).
     """
     from ..optimize import ReachTarget, concatenate, plot_trajectory, write_frame
 
@@ -69,20 +72,20 @@ def optimize_scenario(scenario: Scenario, out_dir, intervals: int | None = None,
 
 
 def progress_printer(targets: int, stream=None):
-    """A `progress` for optimize_scenario: says that the NLP is being built, then prints
-    'optimizing: target 1/2, 40 IPOPT iterations, 6.1 s' to stderr as IPOPT goes, rewritten
-    in place on a terminal, a line each otherwise."""
+    """A `progress` for optimize_scenario: prints 'optimizing: target 1/2, 40 IPOPT
+    iterations, 6.1 s' (or 'building the collocation NLP') to stderr, rewritten in place on
+    a terminal, a line each otherwise."""
     import sys
     import time
 
     stream = stream or sys.stderr
     started = time.perf_counter()
     live = stream.isatty()
-    stream.write(f"optimizing {targets} target(s): building the collocation NLP\n")
 
     def show(number, iterations):
-        text = (f"optimizing: target {number}/{targets}, {iterations} IPOPT iterations, "
-                f"{time.perf_counter() - started:.1f} s")
+        done = ("building the collocation NLP" if iterations is None
+                else f"{iterations} IPOPT iterations")
+        text = f"optimizing: target {number}/{targets}, {done}, {time.perf_counter() - started:.1f} s"
         stream.write(f"\r{text}\x1b[K" if live else text + "\n")
         stream.flush()
 

@@ -29,6 +29,7 @@ from scipy.integrate import solve_ivp
 
 from pamarm.arm.description import default_arm
 from pamarm.arm.dynamics import ArmModel
+from pamarm.components.arm import MAX_PRESSURE
 from pamarm.components.pam_actuator import pam_actuator
 from pamarm.components.pneumatics import (chamber_component, compressor_supply_component,
                                           proportional_valve_component,
@@ -333,21 +334,23 @@ def test_section_arm_through_valves_in_rumoca_equals_actuated_arm_and_fmus():
     _valves_example(1)
 
 
-@pytest.mark.xfail(strict=True, raises=fmpy.fmi1.FMICallException,
-                   reason="the arm FMU refuses p[k] above 621 kPa gauge (MAX_PRESSURE, "
-                          "pamarm.components.arm); PAM 1 of the example, filled from the 600 kPa "
-                          "supply and then compressed by the arm's motion, reaches 632 kPa")
 def test_section_arm_through_valves_in_rumoca_equals_fmus():
+    """The example's pressures stay within the arm FMU's input range (MAX_PRESSURE: the
+    FMU refuses a p[k] above it, generate.EXAMPLE_SUPPLY is chosen for it)."""
     run, times, commands = _valves_example(1)
-    assert max(run["chamber1.pressure"]) > P_ATM + 621e3
+    assert max(run[f"chamber{k}.pressure"].max() for k in (1, 2, 3)) < MAX_PRESSURE
     _check("PAMArm.Examples.SectionArmThroughValves (FMUs)", run,
            _valves_fmus(1, times, commands), times)
 
 
 @pytest.mark.slow
 def test_three_section_arm_through_valves_in_rumoca_equals_actuated_arm_and_fmus():
-    """About 70 s: rumoca compiles the 8 000 equations in 20 s and integrates in 45 s."""
-    _valves_example(3)
+    """About 70 s: rumoca compiles the 8 000 equations in 20 s and integrates in 45 s;
+    the 19 FMUs coupled through fmpy take about as long."""
+    run, times, commands = _valves_example(3)
+    assert max(run[f"chamber{k}.pressure"].max() for k in range(1, 10)) < MAX_PRESSURE
+    _check("PAMArm.Examples.ThreeSectionArmThroughValves (FMUs)", run,
+           _valves_fmus(3, times, commands), times)
 
 
 # -------------------------------------------------------------- components

@@ -4,7 +4,7 @@ model SectionArmThroughValves "Section arm driven through proportional valves fr
   parameter Real command1(unit="1") = 1.0 "Command of valve 1 (+1 supply -> PAM, -1 PAM -> exhaust)";
   parameter Real command2(unit="1") = 0.2 "Command of valve 2 (+1 supply -> PAM, -1 PAM -> exhaust)";
   parameter Real command3(unit="1") = (-0.5) "Command of valve 3 (+1 supply -> PAM, -1 PAM -> exhaust)";
-  PAMArm.Pneumatics.RegulatedSupply supply(p_set=701325.0);
+  PAMArm.Pneumatics.RegulatedSupply supply(p_set=651325.0);
   PAMArm.Arm.ArmSection arm;
   PAMArm.Pneumatics.ProportionalValve valve1;
   PAMArm.Pneumatics.Chamber chamber1(L0=0.27, R0=0.005, t0=0.00081, theta0=1.169370599) "Gas in PAM 1 of section 1";

@@ -10,7 +10,7 @@ model ThreeSectionArmThroughValves "ThreeSection arm driven through proportional
   parameter Real command7(unit="1") = 0.2 "Command of valve 7 (+1 supply -> PAM, -1 PAM -> exhaust)";
   parameter Real command8(unit="1") = (-0.5) "Command of valve 8 (+1 supply -> PAM, -1 PAM -> exhaust)";
   parameter Real command9(unit="1") = 1.0 "Command of valve 9 (+1 supply -> PAM, -1 PAM -> exhaust)";
-  PAMArm.Pneumatics.RegulatedSupply supply(p_set=701325.0);
+  PAMArm.Pneumatics.RegulatedSupply supply(p_set=651325.0);
   PAMArm.Arm.ThreeSectionArm arm;
   PAMArm.Pneumatics.ProportionalValve valve1;
   PAMArm.Pneumatics.Chamber chamber1(L0=0.27, R0=0.005, t0=0.00081, theta0=1.169370599) "Gas in PAM 1 of section 1";

@@ -37,7 +37,6 @@ import numpy as np
 
 from ..arm.description import PAMS_PER_SECTION, default_arm
 from ..arm.dynamics import ArmModel
-from ..plant import DEFAULT_SUPPLY_GAUGE
 from ..units import P_ATM
 from .equivalence import pam_modifiers
 from .translate import LIBRARY_FOLDER
@@ -56,8 +55,12 @@ EXAMPLES_FOLDER = ARM_FOLDER.parent / "Examples"
 EXAMPLE_LOAD = 0.05
 """Payload (kg) of the arm-through-valves examples."""
 
-EXAMPLE_SUPPLY = P_ATM + DEFAULT_SUPPLY_GAUGE
-"""Regulated supply (absolute Pa) of the examples, as pamarm.plant.ActuatedArm's default."""
+EXAMPLE_SUPPLY = P_ATM + 550e3
+"""Regulated supply (absolute Pa) of the examples: 550 kPa gauge, as PAMIsometric's, below
+pamarm.plant.ActuatedArm's default (600 kPa gauge) so that the examples stay within the
+arm FMU's input range (p[k] up to 621 kPa gauge, pamarm.components.arm.MAX_PRESSURE): the
+filled PAM 1, compressed by the arm's motion, peaks above the supply (measured 577 kPa for
+one section and 585 kPa for three at 550 kPa; 632 and 652 kPa at 600 kPa)."""
 
 EXAMPLE_STOP_TIME = 0.3
 

@@ -19,6 +19,8 @@ import importlib.metadata
 import json
 import logging
 import os
+import signal
+import threading
 import traceback
 from pathlib import Path
 
@@ -69,14 +71,27 @@ def point_keys(spec: SweepSpec) -> list[str]:
     return keys
 
 
+def _caused_by_ctrl_c(error: BaseException) -> bool:
+    """Whether a KeyboardInterrupt is in the error's chain: Ctrl-C inside a CasADi call comes
+    out as a SystemError ("returned a result with an exception set") caused by it."""
+    while error is not None:
+        if isinstance(error, KeyboardInterrupt):
+            return True
+        error = error.__cause__ or error.__context__
+    return False
+
+
 def run_point(task_name: str, inputs: dict, shipped: dict | None = None) -> dict:
-    """Evaluate one point; a failing task is reported with its error, never raised.
+    """Evaluate one point; a failing task is reported with its error, never raised (but
+    Ctrl-C is, also when a library wrapped it in another error).
 
     `shipped` holds files the client sent to every worker (FMUs), name -> bytes."""
     try:
         outputs = TASKS[task_name].run(inputs, shipped or {})
         return {"status": "ok", "error": "", **outputs}
     except Exception as error:  # a sweep reports failed points and goes on
+        if _caused_by_ctrl_c(error):
+            raise KeyboardInterrupt from error
         detail = traceback.format_exception_only(type(error), error)[-1].strip()
         return {"status": "failed", "error": detail}
 
@@ -166,9 +181,33 @@ def _interrupted(spec: SweepSpec, keys: list[str], records: dict,
     return SweepInterrupted(len(records), len(set(keys)), partial)
 
 
+class _CtrlC:
+    """Notes Ctrl-C while a block runs (then raises KeyboardInterrupt as Python does).
+
+    A library can swallow the KeyboardInterrupt (CasADi turns it into its own exception,
+    which the caller may take for a failed solve), so a point that ran while Ctrl-C came is
+    not kept: `pressed` says so. Only the main thread receives signals; elsewhere, and when
+    SIGINT is ignored, `pressed` stays False."""
+
+    def __enter__(self):
+        self.pressed, self.previous = False, None
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN):
+            self.previous = signal.signal(signal.SIGINT, self._note)
+        return self
+
+    def _note(self, signum, frame):
+        self.pressed = True
+        raise KeyboardInterrupt
+
+    def __exit__(self, *exception):
+        if self.previous is not None:
+            signal.signal(signal.SIGINT, self.previous)
+
+
 def run_serial(spec: SweepSpec, reuse: bool = True, progress: bool = False) -> pd.DataFrame:
     """Run every point in this process; the reference the distributed run must equal.
-    Ctrl-C raises SweepInterrupted after keeping what finished."""
+    Ctrl-C raises SweepInterrupted after keeping what finished (not the point it hit)."""
     from tqdm import tqdm
 
     keys = point_keys(spec)
@@ -176,8 +215,12 @@ def run_serial(spec: SweepSpec, reuse: bool = True, progress: bool = False) -> p
     reused = len(records)
     try:
         files = TASKS[spec.task].prepare(spec) if todo else {}
-        for key, inputs in tqdm(todo, desc=spec.name, disable=not progress):
-            records[key] = _store(spec, key, inputs, run_point(spec.task, inputs, files))
+        with _CtrlC() as ctrl_c:
+            for key, inputs in tqdm(todo, desc=spec.name, disable=not progress):
+                result = run_point(spec.task, inputs, files)
+                if ctrl_c.pressed:
+                    raise KeyboardInterrupt
+                records[key] = _store(spec, key, inputs, result)
     except KeyboardInterrupt:
         raise _interrupted(spec, keys, records, reused) from None
     return _assemble(spec, keys, records, reused)

@@ -76,7 +76,7 @@ def _run(args) -> int:
         raise
     from .plots import plot_sweep
 
-    pictures = plot_sweep(frame, spec.plots, spec.units, spec.output)
+    pictures = plot_sweep(frame, spec.plots, spec.units, spec.output, spec.varied)
     failures = _failures(frame, spec.varied)
     units = {name: spec.units.get(f"in.{name}") for name in spec.varied}
     summary = {

@@ -86,24 +86,34 @@ def plot_file(output: Path, index: int, plot: dict) -> Path:
     return output.parent / plot.get("file", f"{output.stem}.plot{index}.png")
 
 
-def plot_sweep(frame, plots: list, units: dict, output: Path) -> list[Path]:
-    """Write one picture per plot table: each y output against x, a line per group value."""
+def _line_label(names: list, values: tuple, plot: dict, units: dict) -> str:
+    """'payload = 110 g, ossicles = True': the inputs one line of a plot holds fixed."""
+    parts = []
+    for name, value in zip(names, values):
+        chosen = plot.get("group_unit") if name == plot.get("group") else None
+        unit, dimension = _shown_unit(units.get(f"in.{name}"), chosen)
+        shown = _converted(value, unit, dimension)
+        shown = f"{shown:g}" if isinstance(shown, float) else shown
+        parts.append(f"{name} = {shown} {unit if unit not in (None, '1') else ''}".strip())
+    return ", ".join(parts)
+
+
+def plot_sweep(frame, plots: list, units: dict, output: Path, varied: tuple = ()) -> list[Path]:
+    """Write one picture per plot table: each y output against x, one line per value of
+    `group` and of every other varied input (a line never joins points that differ in
+    anything but x)."""
     written = []
     good = frame[frame["status"] == "ok"]
     for index, plot in enumerate(plots):
-        x_name, group = f"in.{plot['x']}", plot.get("group")
+        x_name = f"in.{plot['x']}"
         x_unit, x_dimension = _shown_unit(units.get(x_name), plot.get("x_unit"))
-        group_unit, group_dimension = _shown_unit(units.get(f"in.{group}"), plot.get("group_unit"))
-        figure, axes = plt.subplots(len(plot["y"]), 1, figsize=(6, 2.6 * len(plot["y"])),
+        held = list(dict.fromkeys(n for n in (plot.get("group"), *varied) if n and n != plot["x"]))
+        figure, axes = plt.subplots(len(plot["y"]), 1, figsize=(8 if held else 6, 2.6 * len(plot["y"])),
                                     squeeze=False)
-        groups = good.groupby(f"in.{group}") if group else [(None, good)]
-        for value, rows in groups:
+        lines = good.groupby([f"in.{n}" for n in held]) if held else [((), good)]
+        for values, rows in lines:
             rows = rows.sort_values(x_name)
-            label = None
-            if group:
-                shown = _converted(value, group_unit, group_dimension)
-                shown = f"{shown:g}" if isinstance(shown, float) else shown
-                label = f"{group} = {shown} {group_unit if group_unit not in (None, '1') else ''}".strip()
+            label = _line_label(held, values, plot, units) if held else None
             for axis, y_name in zip(axes[:, 0], plot["y"]):
                 y_unit, y_dimension = _shown_unit(column_unit(units, y_name))
                 axis.plot(_converted(rows[x_name], x_unit, x_dimension),
@@ -112,8 +122,8 @@ def plot_sweep(frame, plots: list, units: dict, output: Path) -> list[Path]:
                 axis.set_ylabel(_label(y_name, y_unit))
                 axis.grid(True, alpha=0.3)
         axes[-1, 0].set_xlabel(_label(plot["x"], x_unit))
-        if group:
-            axes[0, 0].legend(fontsize=7)
+        if held:  # beside the axes: a legend of many lines would hide them
+            axes[0, 0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         figure.suptitle(plot.get("title", ""))
         figure.tight_layout()
         path = plot_file(output, index, plot)

@@ -11,6 +11,23 @@ from .plant import scenario_plant
 from .spec import BlockSpec, Scenario, block_value
 
 
+def read_table(path):
+    """A CSV table (comment lines start with '#') as a DataFrame; a '# units: time=s,
+    pam[1].p_set=Pa, ...' line, as the optimizer's plans carry (optimize.write_frame),
+    gives its columns' units in attrs, so that played set points keep their unit."""
+    import pandas as pd
+
+    frame = pd.read_csv(path, comment="#")
+    with open(path) as handle:
+        for line in handle:
+            if not line.startswith("#"):
+                break
+            if line.startswith("# units:"):
+                pairs = (item.strip().rpartition("=") for item in line[len("# units:"):].split(","))
+                frame.attrs["units"] = {column: unit for column, _, unit in pairs if column}
+    return frame
+
+
 def pressure_pid_block(name: str, options: dict, step: float):
     """Per-PAM pressure PIDs (pamarm.controllers.PressurePid) as one block sampled at the master
     step: inputs p[1..n] (measured) and p_set[1..n] (set points, same gauge/absolute basis,
@@ -106,8 +123,9 @@ def make_block(scenario: Scenario, spec: BlockSpec):
                         [f"y{i + 1}" for i in range(len(values[0]) if values else 0)])
         return Table(name, times, values, outputs, o.get("unit"), o.get("interpolation", "linear"))
     if kind in ("csv", "playback"):
-        return Table.from_csv(name, o["file"], o.get("columns"), o.get("time_column", "time"), o.get("units"),
-                              o.get("interpolation", "linear" if kind == "csv" else "hold"))
+        return Table.from_dataframe(name, read_table(o["file"]), o.get("columns"),
+                                    o.get("time_column", "time"), o.get("units"),
+                                    o.get("interpolation", "linear" if kind == "csv" else "hold"))
     if kind == "pid":
         numbers = {k: require_finite(f"blocks.{name}.{k}", o[k])
                    for k in ("kp", "ki", "kd", "filter_time", "output_min", "output_max", "bias") if k in o}

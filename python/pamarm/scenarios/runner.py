@@ -135,6 +135,8 @@ def run_scenario(scenario: Scenario, out_dir=None, *, plots: bool = True, progre
         runs.append((label, result, written))
         summary = run_summary(name, result, written, optimal)
         echo(format_run(summary, result.frame))
+        if "reach" in summary:
+            echo(format_reach(summary["reach"]))
         if report is not None:
             report(summary)
     note(_finished(runs, len(chosen), out_dir))
@@ -177,15 +179,11 @@ def run_summary(name: str, result, written, optimal=None) -> dict:
 
 
 def format_run(summary: dict, frame) -> str:
-    """The text report of a run: its stats, every signal's values (format_summary), the
-    reach where there is one, and the files written."""
-    lines = [f"== {summary['run']}: {summary['steps']} steps of {summary['step_s']:g} s, "
-             f"{summary['wall_time_s']:.3g} s wall, {summary['real_time_factor']:.3g} x real time",
-             format_summary(frame)]
-    if "reach" in summary:
-        lines.append(format_reach(summary["reach"]))
-    lines.append("written: " + ", ".join(summary["written"]))
-    return "\n".join(lines)
+    """The text report of a run: its stats, every signal's values (format_summary) and the
+    files written."""
+    return "\n".join([f"== {summary['run']}: {summary['steps']} steps of {summary['step_s']:g} s, "
+                      f"{summary['wall_time_s']:.3g} s wall, {summary['real_time_factor']:.3g} x real time",
+                      format_summary(frame), "written: " + ", ".join(summary["written"])])
 
 
 def describe_failure(error: CosimError) -> str:

@@ -310,3 +310,20 @@ values = ["308.325kPa", "653.325kPa"]
     assert (frame["status"] == "ok").all(), frame["error"].tolist()
     assert (client_folder / "results" / "elsewhere.parquet").is_file()
     assert frame["in.scenario"].iloc[0] == str(client_folder / "scenarios" / "valve_step.toml")
+
+
+def test_two_outputs_in_one_folder_get_their_own_plots(tmp_path, capsys):
+    path = write_sweep(tmp_path, name="twice", num=2, extra="""
+[[plot]]
+x = "braid_angle"
+y = ["blocked_force"]
+[[plot]]
+x = "pressure"
+y = ["free_stroke"]
+""")
+    for out in ("a", "b"):
+        assert main(["sweep", str(path), "--serial", "--out", str(tmp_path / f"{out}.parquet")]) == 0
+    assert {p.name for p in tmp_path.glob("*.png")} == {"a.png", "a.plot1.png", "b.png", "b.plot1.png"}
+    units = pd.read_parquet(tmp_path / "a.parquet").attrs["units"]
+    assert units["in.pressure"] == "Pa" and units["in.braid_angle"] == "rad"
+    assert units["blocked_force"] == "N"

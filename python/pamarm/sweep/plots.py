@@ -81,9 +81,11 @@ def _label(name: str, unit: str | None) -> str:
 
 
 def plot_file(output: Path, index: int, plot: dict) -> Path:
-    """Where a plot goes: its `file` beside the output, else <output name>.plot<index>.png
-    (two sweep outputs in one folder never share a default picture)."""
-    return output.parent / plot.get("file", f"{output.stem}.plot{index}.png")
+    """Where a plot goes: its `file` beside the output, else named after the output,
+    <stem>.png for the first plot and <stem>.plot<index>.png for the others (two sweep
+    outputs in one folder never share a default picture)."""
+    default = f"{output.stem}.png" if index == 0 else f"{output.stem}.plot{index}.png"
+    return output.parent / plot.get("file", default)
 
 
 def _line_label(names: list, values: tuple, plot: dict, units: dict) -> str:

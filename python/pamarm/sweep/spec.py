@@ -27,7 +27,7 @@
     y = ["blocked_force", "free_stroke"]
     group = "pressure"              # one line per value of this input
     group_unit = "kPa"
-    file = "braid_angle_study.png"  # optional; default <output name>.plot<n>.png
+    file = "angles.png"             # optional; default <output stem>.png (.plot<n>.png after the first)
 
 Everything is checked before any point runs, and every error is one line naming the file, the
 key and the value: unknown keys, values outside an input's range (Input.allowed), every point

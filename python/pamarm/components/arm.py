@@ -12,19 +12,22 @@ import casadi as ca
 
 from ..arm.build import ArmBuild
 from ..arm.description import PAMS_PER_SECTION
-from ..arm.statics import P_MAX_GAUGE
 from ..errors import InputError
 from ..pam.geometry import braid_length, internal_volume
 from ..units import P_ATM
 from .base import Component, Variable, register
+from .pneumatics import MAX_PORT_PRESSURE
 
 
 DEFAULT_PRESSURES = (150e3, 50e3, 50e3)
 """Gauge start pressures of the three PAMs of every section (Pa): the default scenario bends."""
 
-MAX_PRESSURE = P_ATM + P_MAX_GAUGE
-"""Highest absolute PAM pressure (Pa) the arm takes: the seed tests its PAMs up to 621 kPa
-gauge (pamarm.arm.statics.P_MAX_GAUGE); the force laws are not known above."""
+MAX_PRESSURE = MAX_PORT_PRESSURE
+"""Highest absolute PAM pressure (Pa) the arm takes: the pneumatic system's 10 bar gauge
+(pamarm.components.pneumatics.MAX_PORT_PRESSURE). The seed tests its PAMs to 621 kPa gauge
+(pamarm.arm.statics.P_MAX_GAUGE), but a chamber fed at 600 kPa is compressed above that
+when its PAM is stretched (the three-section example reaches 632 kPa), so the FMU must take
+it; above 621 kPa the force laws are extrapolated."""
 
 MAX_SECTIONS = 6
 """Most sections an arm component may have: the FMU's generated C code grows about as the

@@ -33,6 +33,8 @@ CASES = [
      ["--stop-time='2000s'", "1e+06 recorded rows"]),
     ("stop-time-wrong-dimension", "run", VALVE, None, ["--stop-time", "2kg"],
      ["--stop-time='2kg'", "convertible to s"]),
+    ("variant-out-of-range", "run", VALVE, None, ["--variants", "0,3"],
+     ["--variants='0,3'", "indices in 0..0"]),
     ("output-interval-not-a-multiple", "run", VALVE,
      ('stop_time = "1.5s"', 'stop_time = "1.5s"\noutput_interval = "1.5ms"'), [],
      ["master.output_interval='1.5ms'", "whole multiple of the step"]),

@@ -10,11 +10,16 @@ from pathlib import Path
 from ..errors import InputError, PamarmError
 
 
-def _index(text: str) -> int:
+def _indices(text: str, count: int) -> list:
+    """The variant indices of --variants ('0,3'), each in 0..count-1."""
+    expected = f"comma-separated variant indices in 0..{count - 1}"
     try:
-        return int(text)
+        indices = [int(part) for part in text.split(",")]
     except ValueError:
-        raise InputError("--variants", text, "comma-separated variant indices (0, 1, ...)") from None
+        raise InputError("--variants", text, expected) from None
+    if not all(0 <= index < count for index in indices):
+        raise InputError("--variants", text, expected)
+    return indices
 
 
 def _run(args) -> int:
@@ -29,7 +34,7 @@ def _run(args) -> int:
         check_directory(args.out, "--out")
     if args.stop_time is not None:
         scenario = scenario.stopping_at(args.stop_time, "--stop-time")
-    variants = None if args.variants is None else [_index(v) for v in args.variants.split(",")]
+    variants = None if args.variants is None else _indices(args.variants, len(scenario.variants()))
     summaries = []
     try:
         run_scenario(scenario, args.out, plots=not args.no_plots, progress=args.progress,

@@ -102,6 +102,9 @@ CASES = {
     "random draw below 0 kPa": (pam(base="", tail='[random]\nsamples = 50\n[random.vary.pressure]\n'
                                                   'distribution = "normal"\nmean = "10kPa"\n'
                                                   'std = "20kPa"\n'), [], ["random.vary.pressure", "Pa"]),
+    "input varied twice": (pam(base="", tail='[[grid]]\nname = "pressure"\nvalues = ["1kPa"]\n'
+                                          '[[grid]]\nname = "pressure"\nvalues = ["2kPa"]\n'),
+                           [], ["grid/random", "pressure"]),
     "random samples 0": (pam(tail="[random]\nsamples = 0\n"), [], ["random.samples", "0"]),
     # each point, before any point runs
     "unknown preset": (pam(base=PRESSURE).replace("small_contractile_1cm", "nosuch"), [],

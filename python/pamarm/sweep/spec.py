@@ -223,6 +223,9 @@ def parse_sweep(data: dict, source: str = "<sweep>") -> SweepSpec:
         names, draws = _random_draws(source, data["random"], task)
         points = [{**point, **draw} for point in points for draw in draws]
         varied += names
+    twice = sorted({n for n in varied if varied.count(n) > 1})
+    if twice:
+        raise InputError(f"{source}: grid/random", twice, "inputs varied by one axis or law each")
     task.check_inputs(source, {**base, **(points[0] if points else {})})
     plans = _plans(source, task, base, points)
     units = _column_units(task, base, points, plans)

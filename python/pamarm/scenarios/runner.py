@@ -15,7 +15,7 @@ from ..cosim.recorder import format_summary, incomplete_marker, write_results
 from ..cosim.slaves import FmuSlave
 from ..errors import require_integer
 from .blocks import make_block
-from .checks import check_run, check_signals
+from .checks import check_run, check_signals, wants_optimal
 from .optimal import format_reach, play_optimal, progress_printer, reach_summary
 from .plant import build_keywords
 from .plots import make_plots
@@ -108,9 +108,13 @@ def run_scenario(scenario: Scenario, out_dir=None, *, plots: bool = True, progre
     runs = []
     for label, variant in (every[i] for i in chosen):
         name = label or variant.name
-        note(_finished(runs, len(chosen), out_dir) + f"; {name} not started")
+        done = _finished(runs, len(chosen), out_dir)
+        note(f"{done}; {name} building its FMUs, nothing of it written")
         paths = fmu_paths(variant)
+        if wants_optimal(variant):
+            note(f"{done}; {name} optimizing its reaches, nothing of it written")
         optimal = play_optimal(variant, out_dir, echo, _optimizer_progress(variant, progress))
+        note(f"{done}; {name} setting up, nothing of it written")
         system = build_system(variant, paths)
         check_signals(variant, signal_names(system))
         stem = out_dir / (label or "result")
@@ -125,7 +129,7 @@ def run_scenario(scenario: Scenario, out_dir=None, *, plots: bool = True, progre
                 stopped = error.result.stats["steps"] * m["step"] + m["start_time"]
                 text = (f"{name} stopped at t={stopped:.6g} s, its results up to then written "
                         f"to {', '.join(map(str, written))}, marked by {incomplete_marker(stem)}")
-                note(_finished(runs, len(chosen), out_dir) + f"; {text}")
+                note(f"{done}; {text}")
                 if isinstance(error, CosimError):
                     echo(f"run {text}")
             raise

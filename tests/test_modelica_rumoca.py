@@ -1,18 +1,18 @@
 """PAMArm models compiled and simulated by rumoca, a second Modelica compiler, equal the
-project's references over their experiments.
+project's CasADi models and FMUs over their experiments.
 
 rumoca 0.10.2 (pamarm.modelica.rumoca_runner) compiles each example of
 modelica/PAMArm/Examples and each model of modelica/PAMArm/Components and integrates it
-with its own solver; pymoca and CasADi play no part in the Modelica run. The references
-are those of tests/test_modelica_examples.py (the same systems built from the project's
-CasADi components, which are the FMUs' equations, and pamarm.plant.ActuatedArm) and, for
-the components, the CasADi component of each FMU driven by the same inputs; all are
-integrated by CVODES at rtol 1e-12. Each trajectory (every state and output, one by one)
-must agree to TRAJECTORY_TOLERANCE of its range over the experiment; the worst measured
-is printed. A component has no experiment of its own: rumoca_runner.experiment_source
-binds its inputs to functions of time (BINDINGS, written in the common subset of Modelica
-and Python) over the FMU's default experiment.
-"""
+with its own solver; pymoca and CasADi play no part in the Modelica run. Each run is
+compared with two references: the CasADi models of tests/test_modelica_examples.py (the
+same systems built from the project's CasADi components, or pamarm.plant.ActuatedArm;
+for a component, its CasADi component driven by the same inputs), integrated by CVODES
+at rtol 1e-12, and the FMUs (FMI 2 Model Exchange through fmpy's FMU2Model, the FMUs of
+an example coupled as one ODE integrated by DOP853 at rtol 1e-12). Each trajectory
+(every state and output, one by one) must agree to TRAJECTORY_TOLERANCE of its range
+over the experiment; the worst measured is printed. A component has no experiment of its
+own: rumoca_runner.experiment_source binds its inputs to functions of time (BINDINGS,
+written in the common subset of Modelica and Python) over the FMU's default experiment."""
 
 import ctypes
 import dataclasses
@@ -49,9 +49,6 @@ TRAJECTORY_TOLERANCE = 1e-6
 REFERENCE_RTOL, REFERENCE_ATOL = 1e-12, 1e-14
 """CVODES tolerances of the references (at 1e-9 the reference itself is off by 2e-7)."""
 
-RUMOCA_RTOL = 1e-10
-"""rumoca's relative tolerance (rumoca_runner's default)."""
-
 PRESET = "small_contractile_1cm"
 """The PAM of the library's default models and of the arm."""
 
@@ -79,7 +76,7 @@ def _check(label, run, reference: dict, times):
     return errors
 
 
-def _cvodes(rhs, x0, times, p=None):
+def _cvodes(rhs, x0, times):
     """States on the time grid of x' = rhs(x) (CVODES, REFERENCE_RTOL)."""
     x = ca.MX.sym("x", len(x0))
     integrator = ca.integrator("reference", "cvodes", {"x": x, "ode": rhs(x)}, times[0],
@@ -330,7 +327,7 @@ def _valves_example(n_sections: int):
     return run, times, commands
 
 
-def test_section_arm_through_valves_in_rumoca_equals_actuated_arm_and_fmus():
+def test_section_arm_through_valves_in_rumoca_equals_actuated_arm():
     _valves_example(1)
 
 
@@ -345,8 +342,8 @@ def test_section_arm_through_valves_in_rumoca_equals_fmus():
 
 @pytest.mark.slow
 def test_three_section_arm_through_valves_in_rumoca_equals_actuated_arm_and_fmus():
-    """About 70 s: rumoca compiles the 8 000 equations in 20 s and integrates in 45 s;
-    the 19 FMUs coupled through fmpy take about as long."""
+    """About 100 s: rumoca compiles the 8 000 equations in 20 s and integrates in 20-45 s,
+    the CasADi reference and the 20 FMUs coupled through fmpy take the rest."""
     run, times, commands = _valves_example(3)
     assert max(run[f"chamber{k}.pressure"].max() for k in range(1, 10)) < MAX_PRESSURE
     _check("PAMArm.Examples.ThreeSectionArmThroughValves (FMUs)", run,
@@ -511,7 +508,8 @@ def test_section_arm_component_in_rumoca_equals_arm_model_and_fmu():
 
 @pytest.mark.slow
 def test_three_section_arm_component_in_rumoca_equals_arm_model_and_fmu():
-    """0.2 s (rumoca: 20 s to compile, about 30 s to integrate), not the FMU's 2 s."""
+    """0.2 s, not the FMU's 2 s (about 50 s: rumoca compiles in 20 s and integrates
+    0.1 s of model time in about 10 s)."""
     _arm_component_run(3, 0.2)
 
 
@@ -528,15 +526,15 @@ def test_every_example_and_component_has_a_rumoca_test():
 def test_a_different_model_is_detected():
     """Negative control: the valve's rumoca run against a reference with a spool 1 %
     slower, and the section against the arm with 0.1 N.s/m of damping, fail the tolerance."""
-    component = proportional_valve_component()
     run = rumoca_runner.simulate("PAMArm.Components.ProportionalValve", 0.5, dt=0.005,
                                  bindings=BINDINGS["ProportionalValve"])
-    slow = dataclasses.replace(mpye_class_valve(), time_constant=1.01 * mpye_class_valve().time_constant)
-    x, _ = _component_reference(proportional_valve_component(slow), BINDINGS["ProportionalValve"],
-                                run.times, [0.0])
+    valve = mpye_class_valve()
+    slow = dataclasses.replace(valve, time_constant=1.01 * valve.time_constant)
+    x, _ = _component_reference(proportional_valve_component(slow),
+                                BINDINGS["ProportionalValve"], run.times, [0.0])
     assert _error(run["valve.spool"], x[:, 0]) > 100 * TRAJECTORY_TOLERANCE
     run = rumoca_runner.simulate("PAMArm.Examples.SectionBending", dt=0.005)
     arm = ArmModel(default_arm(1), damping=0.1)
-    states = _cvodes(lambda x: arm.ode(x, np.array([3e5, 0.0, 0.0, 0.1])), np.zeros(6), run.times)
+    states = _cvodes(lambda x: arm.ode(x, np.array([3e5, 0.0, 0.0, 0.1])), np.zeros(6),
+                     run.times)
     assert _error(run["section.qd1"], states[:, 3]) > 100 * TRAJECTORY_TOLERANCE
-    assert component.n_x == 1

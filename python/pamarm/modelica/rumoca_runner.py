@@ -35,20 +35,21 @@ ATOL = 1e-12
 """Absolute tolerance of rumoca's integrator in simulate."""
 
 SOLVER = "rk-like"
-"""rumoca's solver in simulate: its adaptive explicit one ("rk-like") meets the tolerance on
-the library's models where its BDF does not (measured, rtol 1e-10: SectionBending 7e-9 of
-the range with rk-like, 3e-8 with bdf; ThreeSectionArmThroughValves 2e-8 in 44 s against
-3e-7 in 153 s)."""
+"""rumoca's solver in simulate: its adaptive explicit one ("rk-like") is more accurate at
+the same tolerance and faster than its BDF on the library's models (measured, rtol 1e-10,
+against CVODES at 1e-12: SectionBending 7e-9 of the range with rk-like, 3e-8 with bdf;
+ThreeSectionArmThroughValves 2e-8 in 44 s against 3e-7 in 153 s)."""
 
 _SESSIONS = {}
 """library key -> rumoca.Session: a session parses the library once (about 2 s), later
 loads of classes from it take 0.1-0.2 s."""
 
 _COMPILED = {}
-"""(model name, library key) -> rumoca.Model."""
+"""(model name, library key, source text or None) -> rumoca.Model."""
 
 _EXPERIMENT = re.compile(r"\bexperiment\s*\(([^)]*)\)")
 _SETTING = re.compile(r"(\w+)\s*=\s*([-+0-9.eE]+)")
+_MODEL_NAME = re.compile(r"^model (\w+)")
 
 
 def class_file(model_name: str, folder: Path | str = LIBRARY_FOLDER) -> Path:
@@ -173,7 +174,7 @@ def simulate(model_name: str, stop_time: float | None = None, *, start_time: flo
     if bindings:
         source = experiment_source(model_name, bindings, t1, t0)
         prefix = INSTANCE + "."
-        model = compile_model(source.split()[1], folder, source)
+        model = compile_model(_MODEL_NAME.match(source).group(1), folder, source)
         params = {prefix + k: v for k, v in (params or {}).items()} or None
         start = {prefix + k: v for k, v in (start or {}).items()} or None
     else:

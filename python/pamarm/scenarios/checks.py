@@ -19,8 +19,8 @@ Before the simulation, once the units' variables are known (check_signals): the
 from pathlib import Path
 
 from ..errors import InputError, NoSolutionError
-from .plant import ARM_COMPONENTS, SUPPLY_COMPONENT, arm_build, build_keywords, scenario_plant
-from .plant import supply_pressure
+from .plant import (ARM_COMPONENTS, SUPPLY_COMPONENT, arm_build, build_keywords, scenario_plant,
+                    supply_pressure)
 from .spec import OPTIMAL_PLAYBACK, Scenario, ScenarioError
 
 

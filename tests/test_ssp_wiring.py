@@ -5,6 +5,7 @@ libcosim taking the step from the SSD, and both equal `pamarm run` with the Jaco
 1e-9. Master settings an SSP cannot carry are warned about by name; a wrong connection is a
 one-line error, as in `pamarm run`."""
 
+import json
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -187,9 +188,9 @@ def test_settings_an_ssp_cannot_carry_are_warned_about_by_name(tmp_path):
     assert warnings[1].startswith("master.input_derivatives = True")
 
 
-def _pamarm_ssp(scenario_path, out):
+def _pamarm_ssp(scenario_path, out, *options):
     return subprocess.run([sys.executable, "-m", "pamarm.cli", "ssp", str(scenario_path), "--out",
-                           str(out)], capture_output=True, text=True, timeout=300)
+                           str(out), *options], capture_output=True, text=True, timeout=300)
 
 
 def test_pamarm_ssp_prints_the_warnings(tmp_path):
@@ -198,6 +199,15 @@ def test_pamarm_ssp_prints_the_warnings(tmp_path):
     lines = result.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("pamarm: warning: master.algorithm = 'gauss-seidel'")
     assert (tmp_path / "gs.ssp").is_file()
+
+
+def test_pamarm_ssp_json_carries_the_archive_and_the_warnings(tmp_path):
+    result = _pamarm_ssp(_write(tmp_path, algorithm="gauss-seidel"), tmp_path / "gs.ssp", "--json")
+    assert result.returncode == 0 and result.stderr == "", result.stderr
+    report = json.loads(result.stdout)
+    assert report["ssp"] == str(tmp_path / "gs.ssp") and (tmp_path / "gs.ssp").is_file()
+    assert "arm" in report["components"]
+    assert len(report["warnings"]) == 1 and report["warnings"][0].startswith("master.algorithm = 'gauss-seidel'")
 
 
 OBSERVED_RATES = 'observe = ["der(q[1])", "der(q[2])", "der(q[3])"]'

@@ -52,9 +52,15 @@ def _ssp(args) -> int:
     from .spec import load_scenario
     from .ssp import export_ssp
 
+    from ..cli import emit
+
     scenario = load_scenario(args.scenario)
     out = Path(args.out or Path(scenario.outputs["directory"]) / f"{scenario.name}.ssp")
-    print(export_ssp(scenario, fmu_paths(scenario), out))
+    warnings = []
+    collect = {"warn": warnings.append} if args.json else {}   # else warnings go to stderr
+    written = export_ssp(scenario, fmu_paths(scenario), out, **collect)
+    emit({"ssp": str(written), "components": [c.name for c in scenario.components],
+          "warnings": warnings}, args.json, str(written))
     return 0
 
 
@@ -102,6 +108,8 @@ def register(subparsers) -> None:
     ssp = subparsers.add_parser("ssp", help="export a scenario as an SSP archive (.ssp)")
     ssp.add_argument("scenario", help="scenario TOML file")
     ssp.add_argument("--out", help="the .ssp file to write")
+    ssp.add_argument("--json", action="store_true",
+                     help="print the archive, its components and the master settings SSP cannot carry as JSON")
     ssp.set_defaults(run=_ssp)
     optimize = subparsers.add_parser("optimize", help="optimal pressure trajectories to targets",
                                      description="Optimal set-point trajectories to the scenario's "

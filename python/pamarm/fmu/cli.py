@@ -74,7 +74,7 @@ def register(subparsers) -> None:
     commands = parser.add_subparsers(dest="fmu_command", required=True)
     build = commands.add_parser("build", help="build FMUs of registered components (cached)")
     build.add_argument("names", nargs="*", help="component names (default: all)")
-    build.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version")
+    build.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (default: 2)")
     build.add_argument("--out", default=".", help="output folder (default: .)")
     build.add_argument("--param", action="append", default=[],
                        help="factory keyword key=value, e.g. model=force_balance or "

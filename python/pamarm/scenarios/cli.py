@@ -107,7 +107,7 @@ def register(subparsers) -> None:
     run.set_defaults(run=_run)
     ssp = subparsers.add_parser("ssp", help="export a scenario as an SSP archive (.ssp)")
     ssp.add_argument("scenario", help="scenario TOML file")
-    ssp.add_argument("--out", help="the .ssp file to write")
+    ssp.add_argument("--out", help="the .ssp file to write (default: <outputs directory>/<scenario name>.ssp)")
     ssp.add_argument("--json", action="store_true",
                      help="print the archive, its components and the master settings SSP cannot carry as JSON")
     ssp.set_defaults(run=_ssp)

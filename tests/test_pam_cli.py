@@ -30,6 +30,17 @@ def test_metrics_example_matches_the_library(capsys):
     assert 0 < out["free_stroke"] < 0.5 and out["cycle_efficiency"] > 0
 
 
+def test_json_carries_the_units_of_every_number(capsys):
+    metrics = run_json(capsys, ["pam", "metrics", "--preset", "small_contractile_1cm",
+                                "--pressure", "552kPa"])
+    numbers = {k for k, v in metrics.items() if isinstance(v, float)}
+    assert numbers and numbers == set(metrics["units"])
+    assert metrics["units"]["blocked_force"] == "N" and metrics["units"]["pressure"] == "Pa"
+    force = run_json(capsys, ["pam", "force", "--preset", "small_contractile_1cm",
+                              "--pressure", "300kPa", "--length", "25cm"])
+    assert set(force["rows"][0]) == set(force["units"]) and force["units"]["force"] == "N"
+
+
 def test_force_accepts_units_and_lists(capsys):
     out = run_json(capsys, ["pam", "force", "--preset", "small_contractile_1cm",
                             "--pressure", "80psi,552kPa", "--length", "27cm,250mm"])

@@ -129,19 +129,23 @@ def run_force(args) -> int:
              "force": float(force(p, L, P, args.model))} for P in pressures for L in lengths]
     text = "\n".join(f"P = {r['pressure'] / 1e3:8.1f} kPa  L = {r['length'] * 100:7.3f} cm  "
                      f"({100 * r['contraction']:6.2f} %)  F = {r['force']:10.3f} N" for r in rows)
-    emit({"preset": p.name, "model": args.model, "rows": rows}, args.json, text)
+    emit({"preset": p.name, "model": args.model, "rows": rows,
+          "units": {"pressure": "Pa", "length": "m", "contraction": "1", "force": "N"}},
+         args.json, text)
     return 0
 
 
 def run_metrics(args) -> int:
     """Seed Sec. 3.4 isobaric metrics at one or more pressures."""
+    from .metrics import SUMMARY_UNITS
     from .presets import load_preset
     from .report import metrics_table
 
     p = load_preset(args.preset)
     frame = metrics_table(p, _pressures(args.pressure), args.model)
-    rows = [{k: (None if isinstance(v, float) and math.isnan(v) else v)
-             for k, v in row.items()} for row in frame.to_dict(orient="records")]
+    rows = [{**{k: (None if isinstance(v, float) and math.isnan(v) else v)
+                for k, v in row.items()}, "units": SUMMARY_UNITS}
+            for row in frame.to_dict(orient="records")]
     lines = []
     for r in rows:
         lines.append(f"{p.name} ({p.kind}, {args.model}) at {r['pressure'] / 1e3:.1f} kPa:")

@@ -156,6 +156,12 @@ def load_work_density(p: PamParameters, P, load, model: str = "force_balance") -
     return float(load) * abs(L_end - p.rest_length) / _max_volume_between(p, p.rest_length, L_end)
 
 
+SUMMARY_UNITS = {"pressure": "Pa", "blocked_force": "N", "free_length": "m", "free_stroke": "1",
+                 "cycle_work": "J", "max_internal_volume": "m3", "cycle_efficiency": "1",
+                 "work_density": "J/m3"}
+"""SI unit of every number summary() returns (gauge pressure; strokes and efficiency as fractions)."""
+
+
 def summary(p: PamParameters, P, model: str = "force_balance") -> dict:
     """The isobaric metrics of seed Sec. 3.4 at one gauge pressure, in SI, as a dict."""
     P = require_finite("pressure", P)

@@ -71,8 +71,14 @@ class Table(Element):
     """
 
     def __init__(self, name: str, times, values, outputs=("y",), units=None, interpolation="linear"):
-        times = np.asarray(times, dtype=float)
-        values = np.asarray(values, dtype=float)
+        try:
+            times = np.asarray(times, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{name}.times", times, "a list of times in s") from None
+        try:
+            values = np.asarray(values, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"{name}.values", values, "rows of numbers, all of one length") from None
         if values.ndim == 1:
             values = values[:, None]
         outputs = list(outputs)

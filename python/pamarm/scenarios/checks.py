@@ -108,7 +108,10 @@ def check_blocks(scenario: Scenario) -> None:
         try:
             make_block(scenario, block)
         except InputError as error:
-            raise ScenarioError(scenario.path, error.field, error.value, error.expected) from None
+            field = error.field   # the cosim blocks name their own fields: "cmd.values"
+            if field.startswith(f"{block.name}."):
+                field = f"blocks.{field}"
+            raise ScenarioError(scenario.path, field, error.value, error.expected) from None
 
 
 def check_supplies(scenario: Scenario) -> None:

@@ -252,18 +252,55 @@ def build_fmu(component_name: str, fmi_version: int = 2, out_dir=None, **params)
     FMU is found from its key alone: the component is created and its code generated only on
     a miss.
     """
+    _check_target(fmi_version, out_dir)
+    keywords = {name: _normalized(name, value) for name, value in params.items()}
+    identifier = _model_identifier(component_name, keywords)
+    key = _cache_key(component_name, fmi_version, keywords)
+    # unknown names fail in create_component, on a miss
+    return _cached_fmu(lambda: create_component(component_name, **keywords), keywords,
+                       identifier, fmi_version, key, out_dir)
+
+
+def build_component_fmu(component, fmi_version: int = 2, out_dir=None) -> Path:
+    """Build (or reuse from the cache) the FMU of a Component object that is not in the
+    registry, such as the law of a scenario block (pamarm.scenarios.block_fmus); return its
+    path. Its cache key is the component's content (component_content) in place of a
+    registry name and keywords, so equal laws share one FMU and a changed table gets a new
+    one; out_dir as for build_fmu."""
+    _check_target(fmi_version, out_dir)
+    identifier = _model_identifier(component.name, {})
+    key = _cache_key(identifier, fmi_version, {"content": component_content(component)})
+    return _cached_fmu(lambda: component, {}, identifier, fmi_version, key, out_dir)
+
+
+def component_content(component) -> str:
+    """Digest of everything of a Component that shapes its FMU: its fields (variables,
+    description, tolerance, ...) and its CasADi Functions in their serialized form."""
+    digest = hashlib.sha256()
+    for name, value in sorted(vars(component).items()):
+        if name == "checks":
+            value = [(message, function.serialize()) for message, function in value]
+        elif hasattr(value, "serialize"):
+            value = value.serialize()
+        digest.update(f"{name}={value!r};".encode())
+    return digest.hexdigest()
+
+
+def _check_target(fmi_version: int, out_dir) -> None:
     if fmi_version not in PLATFORM:
         raise InputError("fmi_version", fmi_version, "2 or 3")
     if out_dir is not None and Path(out_dir).exists() and not Path(out_dir).is_dir():
         raise InputError("out_dir", str(out_dir), "a folder (this is an existing file)")
-    keywords = {name: _normalized(name, value) for name, value in params.items()}
-    identifier = _model_identifier(component_name, keywords)
-    key = _cache_key(component_name, fmi_version, keywords)
+
+
+def _cached_fmu(make_component, keywords, identifier, fmi_version, key, out_dir) -> Path:
+    """The FMU of cache key `key`: from the cache, or assembled from make_component() under
+    the build lock on a miss; copied into out_dir if given."""
     cache = cache_dir("fmu")
     target_dir = cache / f"{identifier}-fmi{fmi_version}-{key[:16]}"
     fmu_path = target_dir / fmu_file_name(identifier, fmi_version)
     if not fmu_path.exists():
-        component = create_component(component_name, **keywords)   # unknown names fail here
+        component = make_component()
         with _locked(cache / f".{target_dir.name}.lock"):
             if not fmu_path.exists():
                 _assemble(component, keywords, identifier, fmi_version, key, target_dir,

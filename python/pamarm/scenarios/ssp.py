@@ -1,7 +1,9 @@
 """A scenario as an SSP archive (System Structure and Parameterization 1.0) for OMSimulator,
 libcosim and ecos: SystemStructure.ssd, the FMUs in resources/, start values as parameter
 bindings, unit conversions as linear transformations, the master's step and stop time in the
-DefaultExperiment.
+DefaultExperiment. The Python blocks go in as FMUs of their laws
+(pamarm.scenarios.block_fmus), constants as parameter bindings; a block without an FMU form
+is refused naming it and why.
 
 What SSP 1.0 has no place for (the Gauss-Seidel order, input derivatives, iteration, step
 multiples) is named in a warning: importers then run every FMU in parallel at one step
@@ -14,6 +16,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..units import conversion, quantity
+from .block_fmus import NO_FMU_FORM, block_fmu
 from .spec import Scenario
 
 SSP_PARAMETER_SET = "start"
@@ -62,34 +65,52 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path, warn=_warn_on_stde
     start values as parameter bindings, unit conversions as linear transformations, the
     master's start and stop time and (as an OSP annotation) its step in the DefaultExperiment.
 
-    Only constant blocks can be expressed (as parameter bindings of the inputs they drive);
-    other Python blocks raise InputError naming them. The connections are checked as `pamarm
-    run` checks them (names, units: one-line errors), and each must start at an output of its
-    FMU (SSP connects outputs only). Every component's bindings form a parameter set named
-    SSP_PARAMETER_SET, so ecos applies them all with `init(parameter_set="start")`. The master
-    settings an SSP cannot carry (master_settings_lost) go to `warn`, one message each.
+    Constant blocks become parameter bindings of the inputs they drive; every other block
+    becomes a component, the FMU of its law (block_fmus.block_fmu), with its ports in its
+    declared units or, where it declares none, in those of the FMU ports it is connected to.
+    A block without an FMU form (block_fmus.NO_FMU_FORM) or with an unresolvable unit raises
+    InputError naming it, before anything is built. A playback or plan of "@optimal" is
+    solved first (optimal.play_optimal), its plan written beside the archive. The
+    connections are checked as `pamarm run` checks them (names, units: one-line errors), and
+    each must start at an output of its FMU (SSP connects outputs only). Every component's
+    bindings form a parameter set named SSP_PARAMETER_SET, so ecos applies them all with
+    `init(parameter_set="start")`. The master settings an SSP cannot carry
+    (master_settings_lost) go to `warn`, one message each.
     """
     ns = NAMESPACES
     for prefix, uri in ns.items():
         ET.register_namespace(prefix, uri)
-    constants = {s.name for s in scenario.blocks if s.type == "constant"}
-    others = [s.name for s in scenario.blocks if s.type != "constant"]
-    if others:
-        raise InputError("ssp export", others, "a scenario whose blocks are all constants (Python blocks have no FMU)")
+    for spec in scenario.blocks:
+        if spec.type in NO_FMU_FORM:
+            raise InputError(f"blocks.{spec.name}", spec.type,
+                             f"a block with an FMU form (this is {NO_FMU_FORM[spec.type]})")
     from fmpy import read_model_description
 
+    from .checks import wants_optimal
+    from .optimal import play_optimal
     from .runner import build_system
 
+    out_path = Path(out_path)
+    if wants_optimal(scenario):
+        play_optimal(scenario, out_path.parent, echo=lambda line: None)
     system = build_system(scenario, fmu_paths)
     system.compile()
-    descriptions = {c.name: read_model_description(str(fmu_paths[c.name])) for c in scenario.components}
+    constants = {s.name for s in scenario.blocks if s.type == "constant"}
+    paths = {c.name: Path(fmu_paths[c.name]) for c in scenario.components}
+    for spec in scenario.blocks:
+        if spec.name not in constants:
+            block = system.elements[spec.name]
+            units_in, units_out = _block_units(scenario, system, block)
+            paths[spec.name] = block_fmu(block, units_in, units_out, scenario.master["start_time"])
+    descriptions = {name: read_model_description(str(path)) for name, path in paths.items()}
     _require_outputs(scenario, descriptions)
     for message in master_settings_lost(scenario):
         warn(message)
     root = ET.Element(f"{{{ns['ssd']}}}SystemStructureDescription", {"version": "1.0", "name": scenario.name})
     system_element = ET.SubElement(root, f"{{{ns['ssd']}}}System", {"name": scenario.name})
     elements = ET.SubElement(system_element, f"{{{ns['ssd']}}}Elements")
-    bound = {c.name: dict(c.start) for c in scenario.components}
+    bound = {c.name: dict(c.start) for c in scenario.components} | {name: {} for name in paths
+                                                                     if name not in fmu_paths}
     for link in scenario.connections:
         unit, _, variable = link.source.partition(".")
         if unit in constants:
@@ -99,12 +120,11 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path, warn=_warn_on_stde
     if scenario.payload:
         unit, _, variable = scenario.payload["target"].partition(".")
         bound[unit][variable] = scenario.payload["mass"]
-    for component in scenario.components:
-        md = descriptions[component.name]
+    for name, md in descriptions.items():
         variables = {v.name: v for v in md.modelVariables}
         element = ET.SubElement(elements, f"{{{ns['ssd']}}}Component", {
-            "name": component.name, "type": "application/x-fmu-sharedlibrary",
-            "source": f"resources/{component.name}.fmu"})
+            "name": name, "type": "application/x-fmu-sharedlibrary",
+            "source": f"resources/{name}.fmu"})
         connectors = ET.SubElement(element, f"{{{ns['ssd']}}}Connectors")
         for v in md.modelVariables:
             if v.causality in ("input", "output") and v.type in ("Real", "Float64"):
@@ -112,20 +132,20 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path, warn=_warn_on_stde
                                           {"name": v.name, "kind": v.causality})
                 attributes = {"unit": v.unit} if v.unit else {}
                 ET.SubElement(connector, f"{{{ns['ssc']}}}Real", attributes)
-        if bound[component.name]:
+        if bound[name]:
             bindings = ET.SubElement(element, f"{{{ns['ssd']}}}ParameterBindings")
             binding = ET.SubElement(bindings, f"{{{ns['ssd']}}}ParameterBinding")
             values = ET.SubElement(binding, f"{{{ns['ssd']}}}ParameterValues")
             parameter_set = ET.SubElement(values, f"{{{ns['ssv']}}}ParameterSet",
                                           {"version": "1.0", "name": SSP_PARAMETER_SET})
             parameters = ET.SubElement(parameter_set, f"{{{ns['ssv']}}}Parameters")
-            for key, value in bound[component.name].items():
+            for key, value in bound[name].items():
                 if key not in variables:
-                    raise InputError(f"components.{component.name}.start", key, "a variable of the FMU")
+                    raise InputError(f"components.{name}.start", key, "a variable of the FMU")
                 parameter = ET.SubElement(parameters, f"{{{ns['ssv']}}}Parameter", {"name": key})
                 kind = variables[key].type
                 if kind in ("Real", "Float64"):
-                    number = quantity(value, variables[key].unit, f"components.{component.name}.start.{key}")
+                    number = quantity(value, variables[key].unit, f"components.{name}.start.{key}")
                     ET.SubElement(parameter, f"{{{ns['ssv']}}}Real", {"value": repr(float(number))})
                 elif kind == "Boolean":
                     ET.SubElement(parameter, f"{{{ns['ssv']}}}Boolean", {"value": str(bool(value)).lower()})
@@ -153,13 +173,34 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path, warn=_warn_on_stde
     algorithm = ET.SubElement(annotation, f"{{{ns['osp']}}}Algorithm")
     ET.SubElement(algorithm, f"{{{ns['osp']}}}FixedStepAlgorithm",
                   {"baseStepSize": repr(master["step"])})
-    out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     with zipfile.ZipFile(out_path, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.writestr("SystemStructure.ssd", ET.tostring(root, encoding="unicode", xml_declaration=True))
-        for component in scenario.components:
-            archive.write(fmu_paths[component.name], f"resources/{component.name}.fmu")
+        for name, path in paths.items():
+            archive.write(path, f"resources/{name}.fmu")
     return out_path
+
+
+def _block_units(scenario: Scenario, system, block) -> tuple:
+    """(input units, output units) of a block's FMU: the block's own, and where it declares
+    none the unit of the port it is connected to (an FMU port without a unit is
+    dimensionless, "1"); InputError naming the port when neither side declares one."""
+    def partner_unit(port, ends):
+        for link in scenario.connections:
+            near, far = (link.target, link.source) if ends == "input" else (link.source, link.target)
+            if near == f"{block.name}.{port}":
+                unit, _, variable = far.partition(".")
+                other = system.elements[unit]
+                names, units = ((other.outputs, other.output_units) if ends == "input"
+                                else (other.inputs, other.input_units))
+                found = units[names.index(variable)]
+                if found is not None or other.strict_units:
+                    return found or "1"
+        raise InputError(f"blocks.{block.name}.{port}", None,
+                         "a unit: declare one (`unit`), or connect the port to an FMU port")
+
+    return ([unit or partner_unit(port, "input") for port, unit in zip(block.inputs, block.input_units)],
+            [unit or partner_unit(port, "output") for port, unit in zip(block.outputs, block.output_units)])
 
 
 def _require_outputs(scenario: Scenario, descriptions: dict) -> None:

@@ -206,6 +206,10 @@ values = ["308.325kPa", "653.325kPa"]
     pd.testing.assert_frame_equal(comparable(serial), comparable(distributed))
     reached = distributed.sort_values("in.set.components.supply.build.pressure")
     assert reached["final.chamber.p_gauge"].tolist() == pytest.approx([207e3, 552e3], rel=1e-3)
+    for table in (serial, distributed):   # the recorded signals' units, from the FMUs
+        assert table.attrs["units"]["final.chamber.p_gauge"] == "Pa"
+        assert table.attrs["units"]["final.valve.m_flow_chamber"] == "kg/s"
+        assert "units" not in table.columns
 
 
 def test_cosim_sweep_rejects_an_unknown_scenario_key(tmp_path, capsys):

@@ -185,7 +185,8 @@ def _use_shipped(scenario, shipped: dict) -> int:
 def cosim_scenario(scenario: str, stop_time: float | None = None, shipped: dict | None = None,
                    **settings) -> dict:
     """Co-simulate a scenario with set.<key> overrides; the final value of every recorded
-    signal ("final.<signal>"), whether the run completed, how many FMUs came shipped."""
+    signal ("final.<signal>"), whether the run completed, how many FMUs came shipped, and
+    the signals' units ("units", the FMUs' own; pamarm.sweep.runner.OUTPUT_UNITS)."""
     from ..scenarios.runner import run_scenario
 
     variant = _scenario_for(scenario, settings)
@@ -196,7 +197,9 @@ def cosim_scenario(scenario: str, stop_time: float | None = None, shipped: dict 
     final = result.frame.iloc[-1]
     values = {f"final.{name}": float(value) for name, value in final.items()
               if isinstance(value, (int, float, np.floating))}
-    return {**values, "complete": bool(result.complete), "shipped_fmus": used}
+    units = {f"final.{name}": unit for name, unit in result.frame.attrs.get("units", {}).items()
+             if f"final.{name}" in values and unit}
+    return {**values, "complete": bool(result.complete), "shipped_fmus": used, "units": units}
 
 
 @lru_cache(maxsize=4)

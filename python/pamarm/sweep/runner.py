@@ -81,6 +81,11 @@ def _caused_by_ctrl_c(error: BaseException) -> bool:
     return False
 
 
+OUTPUT_UNITS = "units"
+"""Key under which a computation may return {output column: unit} for outputs whose units
+only the computation knows (the recorded signals of a co-simulation); not a column."""
+
+
 def run_point(task_name: str, inputs: dict, shipped: dict | None = None) -> dict:
     """Evaluate one point; a failing task is reported with its error, never raised (but
     Ctrl-C is, also when a library wrapped it in another error).
@@ -148,13 +153,18 @@ def _table(spec: SweepSpec, keys: list[str], records: dict, reused: int,
     """The result table of the finished points, in the order of the points, written to
     `path` with the columns' SI units in attrs["units"] (kept in the Parquet metadata);
     attrs also say how many points came from the cache (`reused`) and how many were computed."""
-    frame = pd.DataFrame([records[k] for k in dict.fromkeys(keys) if k in records])
+    rows = [records[k] for k in dict.fromkeys(keys) if k in records]
+    reported = {}   # units a computation reports with its outputs (a co-simulation's signals)
+    for row in rows:
+        reported.update(row.get(OUTPUT_UNITS) or {})
+    frame = pd.DataFrame([{k: v for k, v in row.items() if k != OUTPUT_UNITS} for row in rows])
     if spec.collect:
         keep = ["point"] + [c for c in frame.columns if c.startswith("in.")] + ["status", "error"]
         frame = frame[keep + [c for c in spec.collect if c in frame.columns]]
     frame.attrs["sweep"] = spec.name
     frame.attrs["task"] = spec.task
-    frame.attrs["units"] = {c: u for c in frame.columns if (u := column_unit(spec.units, c))}
+    frame.attrs["units"] = {c: u for c in frame.columns
+                            if (u := column_unit(spec.units, c) or reported.get(c))}
     path.parent.mkdir(parents=True, exist_ok=True)
     frame.to_parquet(path, index=False)
     frame.attrs["reused"] = reused

@@ -10,12 +10,16 @@ pandas is imported where a table is read, so that a run reaches its first step w
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from ..errors import InputError, require_finite
 from .element import Element
+
+if TYPE_CHECKING:   # for the annotations only: imported where a table is read
+    import pandas as pd
 
 
 class Constant(Element):
@@ -99,7 +103,7 @@ class Table(Element):
         self.times, self.values, self.interpolation = times, values, interpolation
 
     @classmethod
-    def from_dataframe(cls, name: str, frame: "pandas.DataFrame", columns=None, time_column="time",
+    def from_dataframe(cls, name: str, frame: pd.DataFrame, columns=None, time_column="time",
                        units=None, interpolation="hold"):
         """Play back columns of a trajectory (e.g. from the optimizer) against its time column."""
         if time_column not in frame.columns:

@@ -11,10 +11,14 @@ from __future__ import annotations
 import fnmatch
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import InputError
+
+if TYPE_CHECKING:   # for the annotations only: imported where used
+    import pandas as pd
 
 
 def select_signals(names, patterns, field: str = "outputs.signals"):

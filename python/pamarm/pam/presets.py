@@ -8,8 +8,12 @@ import functools
 import importlib.resources
 import math
 import tomllib
+from typing import TYPE_CHECKING
 
 from ..errors import InputError, PamarmError
+
+if TYPE_CHECKING:   # for the annotations only: imported where a preset is built
+    from .parameters import PamParameters
 
 _FIELDS = ("rest_length", "outer_radius", "bladder_thickness", "braid_angle",
            "deadband_pressure", "stress_intercepts", "stress_slopes", "thickness_term",

@@ -17,11 +17,15 @@ Before the simulation, once the units' variables are known (check_signals): the
 """
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import InputError, NoSolutionError
 from .plant import (ARM_COMPONENTS, SUPPLY_COMPONENT, arm_build, build_keywords, scenario_plant,
                     supply_pressure)
 from .spec import OPTIMAL_PLAYBACK, Scenario, ScenarioError
+
+if TYPE_CHECKING:   # for the annotations only: the plant is imported where it is built
+    from ..plant import ActuatedArm
 
 
 def check_directory(path, field: str, source=None) -> Path:

@@ -5,8 +5,14 @@ when a plant is asked for: a scenario that needs none starts stepping without th
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ..units import P_ATM, to_si
 from .spec import Scenario, ScenarioError
+
+if TYPE_CHECKING:   # for the annotations only: imported where used
+    from ..arm.build import ArmBuild
+    from ..plant import ActuatedArm
 
 ARM_COMPONENTS = ("arm", "arm_section")
 SUPPLY_COMPONENT = "regulated_supply"

@@ -3,7 +3,8 @@ shipped scenario whose blocks have an FMU form (tables, sums, steps, ramps, stat
 the compiled pressure loops; constants as parameter bindings) and refuses the others in one
 line naming the block and why. Each block FMU computes what its Python block computes,
 passes fmpy's validation, and the exported three_section_motions runs in ecos and libcosim
-as `pamarm run` runs it with the Jacobi master."""
+as `pamarm run` runs it with the Jacobi master (all but the flow sum's output, which the
+importers evaluate a step late: bounded below)."""
 
 import subprocess
 import sys
@@ -131,8 +132,8 @@ def test_a_stateless_block_component_computes_its_python_law(block):
 
 
 STOP = 0.8
-"""Seconds of three_section_motions in the importers: its first two valve openings (0.5 s
-distal PAM 7 opens, 1.0 s it holds would be next), enough to move the arm."""
+"""Seconds of three_section_motions run in the importers: the command table's first
+breakpoint (0.5 s: valve 7 fills the distal section's PAM) and 0.3 s of motion after it."""
 
 SIGNALS = ["chamber1.p", "chamber4.p", "chamber7.p", "valve7.spool_position", "arm.q[7]",
            "arm.qd[7]", "arm.tip_position[1]", "arm.tip_position[3]", "supply.p"]
@@ -154,12 +155,40 @@ def motions(tmp_path_factory):
 def test_importers_run_three_section_motions_as_pamarm_runs_jacobi(motions, importer):
     """The block FMUs (the command table, the supply's flow sum) step in parallel with the
     others, as the Jacobi master steps the Python blocks: the same numbers to 1e-9 of each
-    signal's largest magnitude over the run."""
+    signal's largest magnitude over the run, the table's breakpoints included."""
     archive, ours, step = motions
-    result = run_ssp(importer, archive, STOP, step, SIGNALS, SSP_PARAMETER_SET)
+    result = run_ssp(importer, archive, STOP, step, SIGNALS + LAGGING, SSP_PARAMETER_SET)
     assert np.allclose(result["time"], ours["time"].to_numpy()[1:], atol=1e-9)
     assert ours["chamber7.p"].iloc[-1] > 2e5 and abs(ours["arm.qd[7]"]).max() > 1e-3   # it moves
     for name in SIGNALS:
         reference = ours[name].to_numpy()[1:]
         error = np.max(np.abs(result[name] - reference))
         assert error <= 1e-9 * np.max(np.abs(reference)), (name, error)
+
+
+LAGGING = ["drawn.y", "supply.m_delivered"]
+"""The flow sum's output and what the supply integrates of it (see the test below)."""
+
+
+@pytest.mark.parametrize("importer", IMPORTERS)
+def test_a_feedthrough_block_fmu_in_an_importer_lags_by_up_to_a_step(motions, importer):
+    """The sum `drawn` is a stateless FMU whose output follows its inputs, the valves' supply
+    flows, which follow the valves' own inputs (the chamber pressures) directly. pamarm's
+    Jacobi master re-evaluates such a chain at every communication point after all units
+    have stepped; the importers do not: libcosim hands drawn the flows of the previous
+    communication point, ecos flows computed from inputs of its own point of the step. So
+    exact equality is impossible here; the achieved bounds (measured over 0.8 s): drawn.y
+    differs from `pamarm run` by at most the largest one-step change of drawn.y (libcosim
+    reaches it, 49 % of drawn.y's largest value at the valve's opening; ecos 1.3 %), and
+    the supply's delivered mass, drawn.y's integral, by at most the step times drawn.y's
+    total variation (both reach half of it). No other signal depends on these (the
+    regulated supply's pressure ignores the drawn flow): the physical signals agree to
+    1e-9 (test above)."""
+    archive, ours, step = motions
+    result = run_ssp(importer, archive, STOP, step, LAGGING, SSP_PARAMETER_SET)
+    flow = ours["drawn.y"].to_numpy()
+    changes = np.abs(np.diff(flow))
+    error = np.max(np.abs(result["drawn.y"] - flow[1:]))
+    assert 1e-6 * np.max(changes) < error <= np.max(changes) * (1 + 1e-9)   # lags, bounded
+    delivered = np.abs(result["supply.m_delivered"] - ours["supply.m_delivered"].to_numpy()[1:])
+    assert np.max(delivered) <= step * np.sum(changes) * (1 + 1e-9)

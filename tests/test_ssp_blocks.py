@@ -17,7 +17,8 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
-from pamarm.cosim.blocks import FunctionBlock, Ramp, StateFeedback, Step, Sum, Table
+from pamarm.cosim.blocks import FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
+from pamarm.errors import InputError
 from pamarm.fmu.importers import IMPORTERS, run_ssp
 from pamarm.scenarios.block_fmus import block_component, block_fmu
 from pamarm.scenarios.runner import fmu_paths, run_scenario
@@ -129,6 +130,17 @@ def test_a_stateless_block_component_computes_its_python_law(block):
         block.update_outputs(0.0)
         y = np.array(component.outputs_fn([], u, [])).ravel()
         assert y == pytest.approx(block.y, rel=1e-15, abs=1e-15)
+
+
+
+def test_a_block_without_an_fmu_form_is_refused_naming_it():
+    with pytest.raises(InputError, match=r"^blocks\.speed='Pid': expected a block with an FMU form"):
+        block_component(Pid("speed", kp=1.0), ["1", "1"], ["1"], 0.0)
+
+
+def test_a_unit_an_fmu_cannot_declare_is_refused_naming_the_port():
+    with pytest.raises(InputError, match=r"^blocks\.step\.y unit='kPa'"):
+        block_component(Step("step", 0.1, 0.0, 1.0, "kPa"), [], ["kPa"], 0.0)
 
 
 STOP = 0.8

@@ -42,8 +42,8 @@ def block_component(block, input_units, output_units, start_time: float) -> Comp
     outputs_fn(x, u, p), inputs and outputs named as the block's ports with the given units
     (the block's own, or those of what it is connected to where it declares none).
 
-    Raises InputError naming the block when it has no FMU form (a block of NO_FMU_FORM) or a
-    unit an FMU cannot declare.
+    Raises InputError naming the block when it has no FMU form (a class other than those of
+    the module docstring, such as Pid) or a unit an FMU cannot declare.
     """
     kind = type(block).__name__
     for port, unit in zip(block.inputs + block.outputs, list(input_units) + list(output_units)):

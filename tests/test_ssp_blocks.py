@@ -204,3 +204,48 @@ def test_a_feedthrough_block_fmu_in_an_importer_lags_by_up_to_a_step(motions, im
     assert 1e-6 * np.max(changes) < error <= np.max(changes) * (1 + 1e-9)   # lags, bounded
     delivered = np.abs(result["supply.m_delivered"] - ours["supply.m_delivered"].to_numpy()[1:])
     assert np.max(delivered) <= step * np.sum(changes) * (1 + 1e-9)
+
+
+@pytest.fixture(scope="module")
+def reach(tmp_path_factory):
+    """reach_target exported by `pamarm ssp` (its OCP solved first, the plan written beside
+    the archive), and the folder."""
+    folder = tmp_path_factory.mktemp("reach")
+    result = _pamarm_ssp(SCENARIOS / "reach_target.toml", folder / "reach_target.ssp")
+    assert result.returncode == 0, result.stderr
+    return folder
+
+
+@pytest.mark.slow
+def test_reach_target_exports_its_playback_and_pressure_loop(reach):
+    with zipfile.ZipFile(reach / "reach_target.ssp") as archive:
+        for block in ("setpoints", "loop", "drawn"):
+            fmu = reach / f"{block}.fmu"
+            fmu.write_bytes(archive.read(f"resources/{block}.fmu"))
+            assert validate_fmu(str(fmu)) == [], block
+    assert (reach / "reach_target_optimal.csv").is_file()
+
+
+REACH_SIGNALS = ["chamber1.p", "arm.q[1]", "arm.tip_position[1]"]
+
+
+@pytest.mark.slow
+def test_reach_target_in_ecos_differs_from_pamarm_jacobi_by_the_loop_lag(reach):
+    """The pressure loop is a stateless law from the FMUs' outputs to the valves' commands:
+    in ecos it acts on values of another point of the step than in `pamarm run` Jacobi (see
+    the flow-sum test above), so the exported reach_target is not `pamarm run` Jacobi to
+    1e-9. Measured over 0.5 s and asserted: the chamber pressure within 1e-3, the PAM length
+    and the tip within 5 % of their largest magnitude (0.02 %, 1.7 %, 1.7 %)."""
+    scenario = load_scenario(SCENARIOS / "reach_target.toml").override({
+        "blocks.setpoints.file": str(reach / "reach_target_optimal.csv"), "master.stop_time": 0.5,
+        "master.algorithm": "jacobi", "master.output_interval": "1ms",
+        "outputs.signals": ["setpoints.*", "chamber*.p_gauge", "chamber*.p", "arm.*"]})
+    archive = export_ssp(scenario, fmu_paths(scenario), reach / "jacobi.ssp", warn=lambda m: None)
+    ours = run_scenario(scenario, reach / "run", plots=False, echo=lambda line: None)[0][1].frame
+    result = run_ssp("ecospy", archive, 0.5, scenario.master["step"], REACH_SIGNALS, SSP_PARAMETER_SET)
+    relative = {}
+    for name in REACH_SIGNALS:
+        reference = ours[name].to_numpy()[1:]
+        relative[name] = np.max(np.abs(result[name] - reference)) / np.max(np.abs(reference))
+    assert 1e-9 < relative["chamber1.p"] <= 1e-3, relative
+    assert relative["arm.q[1]"] <= 0.05 and relative["arm.tip_position[1]"] <= 0.05, relative

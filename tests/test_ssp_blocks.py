@@ -28,8 +28,8 @@ from pamarm.scenarios.ssp import SSP_PARAMETER_SET, export_ssp
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 EXPORTED = ["valve_step", "single_section_loads", "three_section_motions", "pam_characterization"]
-"""Shipped scenarios whose blocks all have an FMU form (reach_target too, after its OCP solve:
-left to `pamarm ssp`, too slow for this file)."""
+"""Shipped scenarios whose blocks all have an FMU form and export at once (reach_target too,
+after its OCP solve: the slow tests at the end)."""
 
 REFUSED = {"section_setpoint_playback": "blocks.pid='pressure_pid'",
            "reach_and_hold": "blocks.hold='tip_cascade'"}

@@ -5,6 +5,7 @@ when a plant is asked for: a scenario that needs none starts stepping without th
 
 from __future__ import annotations
 
+import functools
 from typing import TYPE_CHECKING
 
 from ..units import P_ATM, to_si
@@ -77,10 +78,17 @@ def supply_pressure(scenario: Scenario, unit: str | None = None, field: str = "s
 def scenario_plant(scenario: Scenario, arm: str | None = None, supply: str | None = None,
                    field: str = "plant") -> "ActuatedArm":
     """ActuatedArm.from_build of the scenario's arm component, fed at its regulated supply's
-    pressure (the plant's default supply when the scenario has none)."""
+    pressure (the plant's default supply when the scenario has none). One plant per build
+    and supply: the checks, the optimizer and the model-based blocks of a run share it."""
+    build = arm_build(scenario, arm, f"{field}.arm")
+    return _actuated_arm(build, supply_pressure(scenario, supply, f"{field}.supply"))
+
+
+@functools.lru_cache(maxsize=8)
+def _actuated_arm(build: "ArmBuild", pressure: float | None) -> "ActuatedArm":
+    """The plant of a build and a supply pressure (None: the plant's default), built once:
+    its CasADi functions take seconds to make and are shared by whoever uses them."""
     from ..plant import ActuatedArm
 
-    build = arm_build(scenario, arm, f"{field}.arm")
-    pressure = supply_pressure(scenario, supply, f"{field}.supply")
     options = {} if pressure is None else {"supply_pressure": pressure}
     return ActuatedArm.from_build(build, **options)

@@ -6,6 +6,7 @@ passes fmpy's validation, and the exported three_section_motions runs in ecos an
 as `pamarm run` runs it with the Jacobi master (all but the flow sum's output, which the
 importers evaluate a step late: bounded below)."""
 
+import json
 import subprocess
 import sys
 import zipfile
@@ -65,6 +66,16 @@ def test_shipped_scenario_exports_its_blocks_as_components(archives, name):
     for block in scenario.blocks:
         assert (f"resources/{block.name}.fmu" in names) == (block.type != "constant"), block.name
     assert all(f"resources/{c.name}.fmu" in names for c in scenario.components)
+
+
+def test_pamarm_ssp_json_lists_the_block_fmus_beside_the_components(tmp_path):
+    result = subprocess.run([sys.executable, "-m", "pamarm.cli", "ssp", str(SCENARIOS / "valve_step.toml"),
+                             "--out", str(tmp_path / "valve_step.ssp"), "--json"],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    scenario = load_scenario(SCENARIOS / "valve_step.toml")
+    expected = {c.name for c in scenario.components} | {b.name for b in scenario.blocks if b.type != "constant"}
+    assert set(json.loads(result.stdout)["components"]) == expected
 
 
 @pytest.mark.parametrize("name", sorted(REFUSED))

@@ -48,18 +48,22 @@ def _run(args) -> int:
 
 
 def _ssp(args) -> int:
+    import zipfile
+
+    from ..cli import emit
     from .runner import fmu_paths
     from .spec import load_scenario
     from .ssp import export_ssp
-
-    from ..cli import emit
 
     scenario = load_scenario(args.scenario)
     out = Path(args.out or Path(scenario.outputs["directory"]) / f"{scenario.name}.ssp")
     warnings = []
     collect = {"warn": warnings.append} if args.json else {}   # else warnings go to stderr
     written = export_ssp(scenario, fmu_paths(scenario), out, **collect)
-    emit({"ssp": str(written), "components": [c.name for c in scenario.components],
+    with zipfile.ZipFile(written) as archive:   # the scenario's FMUs and its blocks' FMUs
+        packed = sorted(Path(n).stem for n in archive.namelist()
+                        if n.startswith("resources/") and n.endswith(".fmu"))
+    emit({"ssp": str(written), "components": packed,
           "warnings": warnings}, args.json, str(written))
     return 0
 

@@ -13,16 +13,14 @@ import numpy as np
 
 from pamarm.arm.description import default_arm
 from pamarm.arm.dynamics import ArmModel
-from pamarm.components.pneumatics import (chamber_component, proportional_valve_component,
-                                          regulated_supply_component)
 from pamarm.modelica import generate, translate
 from pamarm.plant import ActuatedArm
 from pamarm.pam import force
 from pamarm.pam.geometry import internal_volume
-from pamarm.pam.presets import load_preset
-from pamarm.pneumatics.chamber import ChamberParameters
 from pamarm.pneumatics.gas import R_AIR, T_ROOM
 from pamarm.units import P_ATM
+
+from modelica_references import PAM_ISOMETRIC_STATES, pam_isometric_rhs
 
 TRAJECTORY_TOLERANCE = 1e-6
 
@@ -49,24 +47,9 @@ def _close(a, b):
 def test_pam_isometric_example_matches_casadi_components():
     times = np.linspace(0.0, 0.3, 61)
     model, traj = _modelica_trajectory("PAMArm.Examples.PAMIsometric", times)
-    pam = load_preset("small_contractile_1cm")
-    valve, supply = proportional_valve_component(), regulated_supply_component()
-    chamber = chamber_component(ChamberParameters(pam=pam))
-    pv, ps, pc = (c.start_vectors()[2] for c in (valve, supply, chamber))
-    L = 0.95 * pam.rest_length
-    p_supply = float(supply.outputs_fn([0.0], [0.0], ps)[0])
-
-    def rhs(x):
-        spool, pressure, gained = x[0], x[1], x[2]
-        flows = valve.outputs_fn(spool, ca.vertcat(1.0, p_supply, pressure), pv)
-        dspool = valve.derivatives(spool, ca.vertcat(1.0, p_supply, pressure), pv)
-        dchamber = chamber.derivatives(ca.vertcat(pressure, gained),
-                                       ca.vertcat(flows[1], L, 0.0), pc)
-        return ca.vertcat(dspool, dchamber, flows[0])
-
+    rhs, pam, L = pam_isometric_rhs()
     reference = _integrate(rhs, [0.0, P_ATM, 0.0, 0.0], times)
-    order = [model.states.index(n) for n in ("valve.spool", "chamber.pressure",
-                                             "chamber.gained_mass", "supply.delivered_mass")]
+    order = [model.states.index(n) for n in PAM_ISOMETRIC_STATES]
     assert _close(traj[:, order], reference) < TRAJECTORY_TOLERANCE
     assert reference[-1, 1] > P_ATM + 0.5e6
     # mass conservation in both: delivered by the supply = gained by the chamber

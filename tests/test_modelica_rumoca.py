@@ -43,6 +43,8 @@ from pamarm.pneumatics.chamber import ChamberParameters
 from pamarm.pneumatics.valve import mpye_class_valve
 from pamarm.units import P_ATM
 
+from modelica_references import PAM_ISOMETRIC_STATES, pam_isometric_rhs
+
 TRAJECTORY_TOLERANCE = 1e-6
 """Largest |rumoca - reference| of every trajectory, relative to the reference's range."""
 
@@ -185,24 +187,9 @@ def _fmu_run(fmus: dict, couple, times, record: dict) -> dict:
 def _pam_isometric_reference(times, start):
     """PAMIsometric from the CasADi components (supply, valve, chamber): the same system
     as in tests/test_modelica_examples.py."""
-    pam = load_preset(PRESET)
-    valve, supply = proportional_valve_component(), regulated_supply_component()
-    chamber = chamber_component(ChamberParameters(pam=pam))
-    pv, ps, pc = (c.start_vectors()[2] for c in (valve, supply, chamber))
-    L = 0.95 * pam.rest_length
-    p_supply = float(supply.outputs_fn([0.0], [0.0], ps)[0])
-
-    def rhs(x):
-        spool, pressure = x[0], x[1]
-        flows = valve.outputs_fn(spool, ca.vertcat(1.0, p_supply, pressure), pv)
-        dspool = valve.derivatives(spool, ca.vertcat(1.0, p_supply, pressure), pv)
-        dchamber = chamber.derivatives(ca.vertcat(pressure, x[2]),
-                                       ca.vertcat(flows[1], L, 0.0), pc)
-        return ca.vertcat(dspool, dchamber, flows[0])
-
-    names = ["valve.spool", "chamber.pressure", "chamber.gained_mass", "supply.delivered_mass"]
-    states = _cvodes(rhs, [start[n] for n in names], times)
-    return dict(zip(names, states.T))
+    rhs = pam_isometric_rhs()[0]
+    states = _cvodes(rhs, [start[n] for n in PAM_ISOMETRIC_STATES], times)
+    return dict(zip(PAM_ISOMETRIC_STATES, states.T))
 
 
 def _pam_isometric_fmus(times):

@@ -397,13 +397,16 @@ def _expand(spec, source, key):
             for i in range(1, each + 1)]
 
 
-def _parse_connections(source, items, names):
+def _tables(source, name: str, items):
+    """[(key 'name[k]', table)] of an array of tables [[name]]; anything else is refused."""
     if not isinstance(items, list):
-        raise ScenarioError(source, "connections", items, "an array of tables [[connections]]")
+        raise ScenarioError(source, name, items, f"an array of tables [[{name}]]")
+    return [(f"{name}[{k}]", _table(source, f"{name}[{k}]", item)) for k, item in enumerate(items)]
+
+
+def _parse_connections(source, items, names):
     links = []
-    for number, raw in enumerate(items):
-        key = f"connections[{number}]"
-        raw = _table(source, key, raw)
+    for key, raw in _tables(source, "connections", items):
         _check_keys(source, key + ".", raw, {"from", "to", "loop_breaker", "check_units", "each"})
         for spec in _expand(raw, source, key):
             for end in ("from", "to"):
@@ -447,12 +450,8 @@ def _parse_outputs(source, table, name):
 
 
 def _parse_plots(source, items):
-    if not isinstance(items, list):
-        raise ScenarioError(source, "plots", items, "an array of tables [[plots]]")
     plots = []
-    for number, spec in enumerate(items):
-        key = f"plots[{number}]"
-        spec = _table(source, key, spec)
+    for key, spec in _tables(source, "plots", items):
         _check_keys(source, key + ".", spec, {"kind", "title", "signals", "x", "y", "times", "unit", "file", "fps"})
         kind = spec.get("kind")
         if kind not in PLOT_KINDS:

@@ -66,3 +66,68 @@ class ControllerBlock(Element):
 
     def restore_state(self, token):
         self.controller.restore_state(token)
+
+
+class MpcBlock(Element):
+    """An RtiMpc as a block sampled every `step_multiple` master steps (its sample time).
+
+    Inputs: the measured q[k], qd[k] (arm) and p[k] (chambers, absolute Pa). Outputs, held
+    over each sample: p_set[k] (gauge Pa, for the pressure_loop block), target[1..3] (m, the
+    target the MPC tracks at the sample), error (m, the tip's distance from it at the
+    sample) and payload_estimate (kg). The outputs of a sample come from the inputs of its
+    first push, with direct feedthrough: the set points act at the sample they were
+    measured at (the real-time-iteration idealization; the solve times are reported, not
+    simulated as a delay). step advances the controller (the shifted warm start).
+    """
+
+    def __init__(self, name: str, controller, step_multiple: int, tracking_from: float = 0.0):
+        layout = controller.plant.setpoint_layout
+        n = controller.n
+        outputs = [f"p_set[{k}]" for k in range(1, n + 1)] + [f"target[{k}]" for k in (1, 2, 3)] \
+            + ["error", "payload_estimate"]
+        units = ["Pa"] * n + ["m"] * 3 + ["m", "kg"]
+        inputs = layout.names()
+        super().__init__(name, inputs=inputs, outputs=outputs, input_units=layout.units(),
+                         output_units=units, feedthrough=[set(range(len(inputs))) for _ in outputs],
+                         step_multiple=step_multiple)
+        self.controller = controller
+        self.tracking_from = tracking_from
+        self._pushed = self._solved = None
+
+    def initialize(self, start_time, stop_time):
+        self.controller.reset()
+        self._pushed = self._solved = None
+
+    def push_inputs(self, time):
+        if self._pushed != time:
+            self._pushed, self._measurement = time, self.u.copy()
+
+    def update_outputs(self, time):
+        if self._pushed != time or self._solved == time:
+            return                                # held between samples
+        controller = self.controller
+        n = controller.n
+        x = np.concatenate([self._measurement, np.zeros(n)])    # spools: not used
+        self.y[:n] = controller.solve(time, x)
+        self.y[n:n + 3] = controller.target.position(time)
+        self.y[n + 3] = controller.errors[-1]
+        self.y[n + 4] = controller.payload
+        self._solved = time
+
+    def step(self, time, step_size):
+        if not np.isclose(step_size, self.controller.settings.dt, rtol=1e-9, atol=0.0):
+            raise InputError(f"{self.name}.step_size", step_size,
+                             f"the MPC's sample time {self.controller.settings.dt} s")
+        self.controller.advance()
+
+    def save_state(self):
+        return self.controller.save_state(), self._pushed, self._solved, self.y.copy()
+
+    def restore_state(self, token):
+        state, self._pushed, self._solved, outputs = token
+        self.controller.restore_state(state)
+        self.y[:] = outputs
+
+    def report(self) -> dict:
+        """RtiMpc.report from tracking_from (s) on."""
+        return self.controller.report(self.tracking_from)

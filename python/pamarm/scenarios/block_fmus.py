@@ -11,7 +11,7 @@ the block declares), which pamarm.fmu.build_component_fmu compiles like any comp
 - sum, state_feedback and the compiled FunctionBlock laws (pressure_loop): stateless laws
   of their inputs, y = f(u).
 Constants need no FMU: export_ssp binds their values to the inputs they drive.
-Blocks stepped by Python code (pid, pressure_pid, tip_cascade) have no FMU form: export_ssp
+Blocks stepped by Python code (pid, pressure_pid, tip_cascade, mpc) have no FMU form: export_ssp
 refuses them naming the block and why.
 """
 
@@ -33,6 +33,8 @@ NO_FMU_FORM = {
                     "(pamarm.controllers.PressurePid), which have no FMU form here",
     "tip_cascade": "a Python controller (pamarm.controllers.TrackingCascade) advanced once "
                    "per master step, which has no FMU form here",
+    "mpc": "a nonlinear MPC (pamarm.controllers.RtiMpc) that solves a QP by Python code at "
+           "every sample, which has no FMU form here",
 }
 """Why the blocks of each scenario type that cannot be exported have no FMU, by type."""
 

@@ -1,6 +1,7 @@
 """The [blocks.*] tables of a scenario as co-simulation blocks: sources (constant, step,
-ramp, table, CSV playback), controllers (PID, per-PAM pressure PIDs, the pressure loops and
-the tip cascade designed on the scenario's own plant, state feedback) and sums."""
+ramp, table, CSV playback), controllers (PID, per-PAM pressure PIDs, the pressure loops, the
+tip cascade and the nonlinear MPC designed on the scenario's own plant, state feedback) and
+sums."""
 
 import numpy as np
 
@@ -90,7 +91,87 @@ def pressure_loop_block(scenario: Scenario, name: str, options: dict, step: floa
                          [f"u[{k}]" for k in index], units + ["Pa"] * plant.n, ["1"] * plant.n)
 
 
-MODEL_BASED = ("pressure_loop", "tip_cascade")
+def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: float = 0.05):
+    """The mpc block's settings (pamarm.controllers.mpc.MpcSettings), its target
+    (CircleTarget), the time its tracking error is counted from (default: one lap) and its
+    sample in master steps, validated without the plant (scenarios.checks refuses bad options
+    before any work); errors name blocks.<name>.<key>. time_constant: the default of the
+    pressure loop's time constant (the plant's, as the pressure_loop block's default)."""
+    from ..controllers.mpc import MpcSettings
+    from ..controllers.targets import CircleTarget
+
+    def field(key):
+        return f"blocks.{name}.{key}"
+
+    def value(key, unit, default):
+        return quantity(options.get(key, default), unit, field(key))
+
+    target = options.get("target")
+    if not isinstance(target, dict) or not {"centre", "radius", "period"} <= set(target):
+        raise InputError(field("target"), target,
+                         "a table { centre = [x, y, z], radius, period } (the circle the tip follows)")
+    unknown = sorted(set(target) - {"centre", "radius", "period", "phase"})
+    if unknown:
+        raise InputError(field(f"target.{unknown[0]}"), target[unknown[0]],
+                         "one of the keys centre, radius, period, phase")
+    centre = target["centre"]
+    if not isinstance(centre, list) or len(centre) != 3:
+        raise InputError(field("target.centre"), centre, "3 coordinates (lengths)")
+    try:
+        circle = CircleTarget(tuple(quantity(c, "m", field(f"target.centre[{k}]")) for k, c in enumerate(centre)),
+                              quantity(target["radius"], "m", field("target.radius")),
+                              quantity(target["period"], "s", field("target.period")),
+                              quantity(target.get("phase", 0.0), "rad", field("target.phase")))
+    except InputError as error:
+        if error.field.startswith("blocks."):
+            raise
+        raise InputError(field(f"target.{error.field}"), error.value, error.expected) from None
+    master_step = scenario.master["step"]
+    dt = value("sample_time", "s", "20ms")
+    multiple = dt / master_step
+    if dt <= 0 or abs(multiple - round(multiple)) > 1e-9 * multiple or round(multiple) < 1:
+        raise InputError(field("sample_time"), options.get("sample_time", "20ms"),
+                         f"a positive whole multiple of the master step ({master_step:g} s)")
+    keywords = {"dt": dt,
+                "time_constant": value("time_constant", "s", time_constant),
+                "tip_scale": value("tip_scale", "m", "1mm"),
+                "pressure_scale": value("pressure_scale", "Pa", "300kPa"),
+                "rate_scale": value("rate_scale", "Pa", "20kPa"),
+                "pressure_min": value("pressure_min", "Pa", "0kPa"),
+                "pressure_max": value("pressure_max", "Pa", "621kPa"),
+                "estimate_time": value("estimate_time", "s", "100ms")}
+    for key in ("horizon", "moves", "initial_iterations", "model", "qp_solver"):
+        if key in options:
+            keywords[key] = options[key]
+    for key in ("horizon", "moves", "initial_iterations"):
+        if key in keywords:
+            require_integer(field(key), keywords[key], 1)
+    try:
+        settings = MpcSettings(**keywords)
+    except InputError as error:
+        raise InputError(field(error.field), options.get(error.field, error.value), error.expected) from None
+    tracking_from = value("tracking_from", "s", circle.period)
+    if tracking_from < 0:
+        raise InputError(field("tracking_from"), options["tracking_from"], "a time >= 0 (s)")
+    return settings, circle, tracking_from, int(round(multiple))
+
+
+def mpc_block(scenario: Scenario, name: str, options: dict):
+    """The nonlinear MPC by real-time iterations (pamarm.controllers.mpc.RtiMpc) on the
+    scenario's own plant, sampled every sample_time: inputs q[k], qd[k], p[k] (absolute Pa);
+    outputs p_set[k] (gauge Pa, for a pressure_loop block of the same time_constant),
+    target[1..3], error (m), payload_estimate (kg)."""
+    from ..controllers.block import MpcBlock
+    from ..controllers.mpc import RtiMpc
+
+    plant = _plant(scenario, name, options)
+    settings, circle, tracking_from, multiple = mpc_parameters(scenario, name, options,
+                                                               plant.pressure_time_constant)
+    controller = RtiMpc(plant, circle, settings)
+    return MpcBlock(name, controller, multiple, tracking_from)
+
+
+MODEL_BASED = ("pressure_loop", "tip_cascade", "mpc")
 """Kinds of block designed on the scenario's plant (a CasADi model built for them)."""
 
 
@@ -136,6 +217,8 @@ def make_block(scenario: Scenario, spec: BlockSpec):
         return pressure_loop_block(scenario, name, o, master_step)
     if kind == "tip_cascade":
         return tip_cascade_block(scenario, name, o, master_step)
+    if kind == "mpc":
+        return mpc_block(scenario, name, o)
     if kind == "state_feedback":
         extra = {k: o[k] for k in ("x_ref", "u_ref", "state_units", "command_units") if k in o}
         if "lqr" in o:

@@ -102,15 +102,20 @@ def check_builds(scenario: Scenario, checked: set | None = None) -> None:
 
 def check_blocks(scenario: Scenario) -> None:
     """Every block that needs neither the plant nor the optimal plan, made as the run makes
-    it (sources, PIDs, state feedback, sums: milliseconds each), so that a bad option is
-    refused naming the file and blocks.<name>.<key>."""
-    from .blocks import MODEL_BASED, make_block
+    it (sources, PIDs, state feedback, sums: milliseconds each), and the mpc blocks'
+    options (without their plant), so that a bad option is refused naming the file and
+    blocks.<name>.<key>."""
+    from .blocks import MODEL_BASED, make_block, mpc_parameters
 
     for block in scenario.blocks:
-        if block.type in MODEL_BASED or OPTIMAL_PLAYBACK in block.options.values():
+        if block.type != "mpc" and (block.type in MODEL_BASED
+                                    or OPTIMAL_PLAYBACK in block.options.values()):
             continue
         try:
-            make_block(scenario, block)
+            if block.type == "mpc":
+                mpc_parameters(scenario, block.name, block.options)   # its options, not its plant
+            else:
+                make_block(scenario, block)
         except InputError as error:
             field = error.field   # the cosim blocks name their own fields: "cmd.values"
             if field.startswith(f"{block.name}."):

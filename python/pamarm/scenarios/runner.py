@@ -137,7 +137,7 @@ def run_scenario(scenario: Scenario, out_dir=None, *, plots: bool = True, progre
         if plots:
             written += make_plots(variant, result.frame, stem)
         runs.append((label, result, written))
-        summary = run_summary(name, result, written, optimal)
+        summary = run_summary(name, result, written, optimal, block_reports(system))
         echo(format_run(summary, result.frame))
         if "reach" in summary:
             echo(format_reach(summary["reach"]))
@@ -161,10 +161,18 @@ def _finished(runs, total, out_dir) -> str:
     return f"{len(runs)}/{total} run(s) finished, written to {out_dir}"
 
 
-def run_summary(name: str, result, written, optimal=None) -> dict:
+def block_reports(system: System) -> dict:
+    """{block name: its report()} of the blocks that report on their run (the mpc block:
+    tracking error and solve times)."""
+    return {name: element.report() for name, element in system.elements.items()
+            if callable(getattr(element, "report", None))}
+
+
+def run_summary(name: str, result, written, optimal=None, blocks=None) -> dict:
     """What `pamarm run --json` prints for one run: final values (SI) with their units,
-    files written, steps, wall time, real-time factor, and for a played optimal reach the
-    co-simulated tip against the OCP's prediction and the target (reach_summary)."""
+    files written, steps, wall time, real-time factor, for a played optimal reach the
+    co-simulated tip against the OCP's prediction and the target (reach_summary), and the
+    reports of the blocks that give one (block_reports: "blocks")."""
     frame, stats = result.frame, result.stats
     units = frame.attrs.get("units", {})
     final = frame.iloc[-1]
@@ -179,15 +187,34 @@ def run_summary(name: str, result, written, optimal=None) -> dict:
     }
     if optimal is not None:
         summary["reach"] = reach_summary(frame, optimal)
+    if blocks:
+        summary["blocks"] = blocks
     return summary
 
 
 def format_run(summary: dict, frame) -> str:
     """The text report of a run: its stats, every signal's values (format_summary) and the
     files written."""
-    return "\n".join([f"== {summary['run']}: {summary['steps']} steps of {summary['step_s']:g} s, "
-                      f"{summary['wall_time_s']:.3g} s wall, {summary['real_time_factor']:.3g} x real time",
-                      format_summary(frame), "written: " + ", ".join(summary["written"])])
+    lines = [f"== {summary['run']}: {summary['steps']} steps of {summary['step_s']:g} s, "
+             f"{summary['wall_time_s']:.3g} s wall, {summary['real_time_factor']:.3g} x real time",
+             format_summary(frame)]
+    lines += [format_block_report(name, report) for name, report in summary.get("blocks", {}).items()]
+    return "\n".join(lines + ["written: " + ", ".join(summary["written"])])
+
+
+def format_block_report(name: str, report: dict) -> str:
+    """One line of a block's report: the tracking error and solve times of an mpc block."""
+    tracking, timing = report["tracking"], report["solve_time"]
+    text = f"{name}: "
+    if tracking["samples"]:
+        text += (f"tip tracking error from {tracking['from_s']:g} s ({tracking['samples']} samples): "
+                 f"RMS {tracking['rms_m'] * 1e3:.3g} mm, max {tracking['max_m'] * 1e3:.3g} mm; ")
+    else:
+        text += f"no sample from {tracking['from_s']:g} s to count the tracking error on; "
+    if timing["samples"]:
+        text += (f"solve time median {timing['median_s'] * 1e3:.3g} ms, 99th percentile "
+                 f"{timing['p99_s'] * 1e3:.3g} ms, max {timing['max_s'] * 1e3:.3g} ms; ")
+    return text + f"payload estimate {report['payload_estimate_kg'] * 1e3:.4g} g"
 
 
 def describe_failure(error: CosimError) -> str:

@@ -21,9 +21,9 @@ OPTIMAL_PLAYBACK = "@optimal"
 targets, solved just before the co-simulation (pamarm.scenarios.optimal.play_optimal)."""
 
 BLOCK_TYPES = ("constant", "step", "ramp", "table", "csv", "playback", "pid", "pressure_pid",
-               "pressure_loop", "tip_cascade", "state_feedback", "sum")
-"""Kinds of [blocks.*]: sources, controllers (pressure_loop and tip_cascade are designed on
-the scenario's own plant: its arm component and regulated supply) and sums."""
+               "pressure_loop", "tip_cascade", "mpc", "state_feedback", "sum")
+"""Kinds of [blocks.*]: sources, controllers (pressure_loop, tip_cascade and mpc are designed
+on the scenario's own plant: its arm component and regulated supply) and sums."""
 PLOT_KINDS = ("timeseries", "xy", "arm3d", "animation")
 DEFAULT_FPS = 10
 """Frames per second of simulated time (and of playback) of an "animation" plot."""
@@ -350,6 +350,9 @@ _BLOCK_KEYS = {
     "pressure_pid": {"n", "kp", "ki", "kd", "filter_time", "tracking_time"},
     "pressure_loop": {"arm", "supply", "time_constant"},
     "tip_cascade": {"arm", "supply", "plan"},
+    "mpc": {"arm", "supply", "target", "sample_time", "horizon", "moves", "time_constant", "model",
+            "tip_scale", "pressure_scale", "rate_scale", "pressure_min", "pressure_max",
+            "estimate_time", "qp_solver", "initial_iterations", "tracking_from"},
     "state_feedback": {"gain", "lqr", "states", "commands", "x_ref", "u_ref", "state_units", "command_units"},
     "sum": {"inputs", "weights", "unit", "output"},
 }
@@ -374,7 +377,7 @@ def _parse_blocks(source, table):
         required = {"constant": (), "step": ("time", "final"), "ramp": ("duration", "final"),
                     "table": ("times", "values"), "csv": ("file",), "playback": ("file",),
                     "pid": ("kp",), "pressure_pid": ("n", "kp"),
-                    "pressure_loop": (), "tip_cascade": ("plan",),
+                    "pressure_loop": (), "tip_cascade": ("plan",), "mpc": ("target",),
                     "state_feedback": ("states", "commands"), "sum": ("inputs",)}[kind]
         for key in required:
             if key not in spec:

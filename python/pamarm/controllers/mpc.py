@@ -1,0 +1,366 @@
+"""Nonlinear MPC of the tip by real-time iterations (Diehl et al. 2005): one Gauss-Newton
+SQP step per sample on the shifted previous solution, the QP condensed and solved dense.
+
+Prediction model, per sample dt over a horizon of N samples:
+- pressures: the set-point loop dp/dt = (u - p) / tau (ActuatedArm.setpoint_ode's pressure
+  rows, what the co-simulation's `pressure_loop` block makes the chambers do), exactly
+  discretized with u held: P_{k+1} = a P_k + (1 - a) u_k, a = exp(-dt / tau);
+- arm, model="quasi_static": the static balance of the ArmModel at each predicted pressure,
+  R = G(q_{k+1}, m) + F(q_{k+1}, P_{k+1}) = 0 (Seed Eqs. 5.21-5.22, 6.24 at rest);
+  model="inertial": the Euler-Lagrange residual of Seed Eq. 6.24 by one backward-Euler step,
+  v_{k+1} = (q_{k+1} - q_k) / dt, R = M a + C v + G + F + D v = 0 with a = (v_{k+1} - v_k) / dt.
+  Backward Euler is L-stable, so the 37 us inertia-damping modes are damped out in one
+  sample while the arm's lightly damped bending modes near 1.5 Hz stay in the prediction;
+- tip: ArmModel.tip_position(q_k), weighed against the target over the horizon.
+
+Each sample linearizes R at the shifted trajectory (q_k, P_k) and eliminates the stage
+variables exactly through the linearized constraint, dq_{k+1} = -R_q+^-1 (R + R_q dq_k +
+R_v dv_k + R_P dP_{k+1}) (condensing), leaving a dense QP in the set-point changes with box
+bounds (pressure range), solved by projected Newton (pamarm.controllers.box_qp) or, for
+comparison, by CasADi's qpOASES or HPIPM. Cost: tip error (tip_scale), pressure magnitude
+(pressure_scale: of the redundant set points, 9 PAMs for 3 tip coordinates, the lowest) and
+set-point changes (rate_scale), by Bryson's rule.
+
+Offset-free: the plant's q, qd and chamber pressures are measured every sample and start the
+prediction; the payload is estimated online from the measured state, where the residual of
+Seed Eq. 6.24 is affine in the payload mass (its weight and inertia), m = -g_m . r_0 / |g_m|^2
+with r_0 the residual at zero payload and g_m its payload derivative, then low-pass filtered.
+"""
+
+import functools
+import time as clock
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+from threadpoolctl import ThreadpoolController
+
+from ..arm.statics import P_MAX_GAUGE
+from ..errors import InputError, require_integer, require_nonnegative, require_positive
+from ..native import generated_source, shared_library
+from ..plant import ActuatedArm
+from ..units import P_ATM
+from .box_qp import solve_box_qp
+from .discrete import _vector
+
+MODELS = ("quasi_static", "inertial")
+QP_SOLVERS = ("box", "qpoases", "hpipm")
+PRESSURE_UNIT = 1e5
+"""Pa: the QP's variables are set-point changes in this unit (well-scaled Hessian)."""
+
+
+@functools.lru_cache(maxsize=1)
+def _blas() -> ThreadpoolController:
+    """The process's BLAS thread pools. The MPC's matrices (at most a few hundred rows) are
+    solved on one thread: measured on the 2-core machine under load, OpenBLAS's threads
+    made a 135 x 135 solve 170 times slower (68 ms against 0.4 ms)."""
+    return ThreadpoolController()
+
+
+@dataclass(frozen=True)
+class MpcSettings:
+    """The MPC's tuning: sample dt (s), horizon (samples), set-point moves over the horizon
+    (move blocking, move_blocks: the first moves one sample each, the later ones longer),
+    pressure-loop time constant (s),
+    prediction model, Bryson scales (tip m, pressure Pa, set-point change Pa per sample),
+    set-point range (gauge Pa), payload-estimate filter time (s), QP solver, SQP iterations
+    at the first sample (later samples take one)."""
+
+    dt: float = 0.02
+    horizon: int = 15
+    moves: int = 5
+    time_constant: float = 0.05
+    model: str = "inertial"
+    tip_scale: float = 1e-3
+    pressure_scale: float = 300e3
+    rate_scale: float = 20e3
+    pressure_min: float = 0.0
+    pressure_max: float = P_MAX_GAUGE
+    estimate_time: float = 0.1
+    qp_solver: str = "box"
+    initial_iterations: int = 10
+
+    def __post_init__(self):
+        require_positive("dt", self.dt)
+        require_integer("horizon", self.horizon, 1, 200, expected="an integer in 1..200 (samples)")
+        require_integer("moves", self.moves, 1, self.horizon,
+                        expected=f"an integer in 1..horizon ({self.horizon})")
+        require_positive("time_constant", self.time_constant)
+        if self.model not in MODELS:
+            raise InputError("model", self.model, f"one of {', '.join(MODELS)}")
+        for name in ("tip_scale", "pressure_scale", "rate_scale"):
+            require_positive(name, getattr(self, name))
+        require_nonnegative("pressure_min", self.pressure_min)
+        if not self.pressure_min < self.pressure_max <= P_MAX_GAUGE:
+            raise InputError("pressure_max", self.pressure_max,
+                             f"a gauge pressure above pressure_min ({self.pressure_min:g} Pa) "
+                             f"and at most {P_MAX_GAUGE:g} Pa")
+        require_positive("estimate_time", self.estimate_time)
+        if self.qp_solver not in QP_SOLVERS:
+            raise InputError("qp_solver", self.qp_solver, f"one of {', '.join(QP_SOLVERS)}")
+        require_integer("initial_iterations", self.initial_iterations, 1, 100)
+
+
+def move_blocks(horizon: int, moves: int) -> list:
+    """First sample of each of `moves` blocks of set points held together over `horizon`
+    samples: block b starts at round(horizon (b / moves)^2), at least one sample after the
+    previous one (short blocks first, where the prediction is most accurate)."""
+    starts = [0]
+    for b in range(1, moves):
+        starts.append(max(starts[-1] + 1, int(round(horizon * (b / moves) ** 2))))
+    if starts[-1] >= horizon:
+        starts = list(range(moves))
+    return starts
+
+
+class Prediction:
+    """The prediction model's stage Functions, mapped over the horizon and compiled to C.
+
+    stage(q+, q, v, P+, m) -> R, dR/dq+, dR/dq, dR/dv, dR/dP+ (diagonal, as a vector),
+    tip(q+), dtip/dq+; estimate(q, v, a, P) -> (r_0, g_m) of the payload estimate.
+    """
+
+    def __init__(self, plant: ActuatedArm, settings: MpcSettings, compiled: bool = True):
+        self.plant, self.settings = plant, settings
+        self.n = plant.n
+        self.compiled = compiled
+
+    @cached_property
+    def functions(self):
+        model, n, dt = self.plant.model, self.n, self.settings.dt
+        q_next, q, v, P = (ca.SX.sym(name, n) for name in ("q_next", "q", "v", "P"))
+        m = ca.SX.sym("m")
+        if self.settings.model == "quasi_static":
+            R = model.gravity(q_next, m) + model.pam_forces(q_next, P)
+        else:
+            v_next = (q_next - q) / dt
+            R = model.residual(ca.vertcat(q_next, v_next), ca.vertcat(P, m), (v_next - v) / dt)
+        tip = model.tip_position(q_next)
+        stage = ca.Function("mpc_stage", [q_next, q, v, P, m],
+                            [R, ca.jacobian(R, q_next), ca.jacobian(R, q), ca.jacobian(R, v),
+                             ca.diag(ca.jacobian(R, P)), tip, ca.jacobian(tip, q_next)],
+                            {"cse": True})
+        horizon = stage.map(self.settings.horizon)
+        a = ca.SX.sym("a", n)
+        r = model.residual(ca.vertcat(q, v), ca.vertcat(P, m), a)
+        r0 = ca.substitute(r, m, 0.0)
+        estimate = ca.Function("mpc_payload_residual", [q, v, a, P], [r0, ca.substitute(
+            ca.jacobian(r, m), m, 0.0)], {"cse": True})
+        functions = [horizon, estimate]
+        if self.compiled:
+            name = f"mpc_{self.settings.model}_{self.settings.horizon}"
+            library = shared_library(name, generated_source(name, functions), "controllers", ("-O1",))
+            functions = [ca.external(f.name(), str(library)) for f in functions]
+        return functions
+
+    def stages(self, q_next, q, v, P, m):
+        """Stage values over the horizon; arguments (n, N) arrays (P gauge Pa), m in kg.
+        Returns R (n, N), R_q+ (n, n N), R_q, R_v, R_P (n, N), tip (3, N), J_tip (3, n N)."""
+        return [np.asarray(out) for out in self.functions[0](q_next, q, v, P, m)]
+
+    def payload_residual(self, q, v, a, P):
+        r0, g_m = self.functions[1](q, v, a, P)
+        return np.asarray(r0).ravel(), np.asarray(g_m).ravel()
+
+
+class RtiMpc:
+    """The real-time-iteration MPC: `solve(time, x)` gives the set points (gauge Pa) for the
+    measured plant state x = [q; qd; p (absolute Pa); ...] at `time`, tracking `target`
+    (anything with positions(times) -> (k, 3) m); `advance()` shifts the solution one sample.
+    Solve times (s) and the tracking error at each sample are kept for report()."""
+
+    def __init__(self, plant: ActuatedArm, target, settings: MpcSettings = MpcSettings(),
+                 compiled: bool = True):
+        if not isinstance(plant, ActuatedArm):
+            raise InputError("plant", type(plant).__name__, "an ActuatedArm")
+        if not hasattr(target, "positions"):
+            raise InputError("target", type(target).__name__, "a target with positions(times)")
+        self.plant, self.target, self.settings = plant, target, settings
+        self.n, self.layout = plant.n, plant.layout
+        self.prediction = Prediction(plant, settings, compiled)
+        self.prediction.functions            # generated and compiled now, not in the first sample
+        self.decay = float(np.exp(-settings.dt / settings.time_constant))
+        self._matrices()
+        self.reset()
+
+    def _matrices(self):
+        """Fixed parts of the condensed QP: dP/du (block lower triangular), the set-point
+        differences and their weights."""
+        s, n, N = self.settings, self.n, self.settings.horizon
+        a = self.decay
+        G = np.zeros((N * n, N * n))
+        for k in range(N):
+            for j in range(k + 1):
+                G[k * n:(k + 1) * n, j * n:(j + 1) * n] = a ** (k - j) * (1.0 - a) * np.eye(n)
+        starts = move_blocks(N, s.moves)
+        self.block_of = np.searchsorted(starts, np.arange(N), side="right") - 1
+        E = np.zeros((N * n, s.moves * n))                  # u = E z: the held moves
+        for k, b in enumerate(self.block_of):
+            E[k * n:(k + 1) * n, b * n:(b + 1) * n] = np.eye(n)
+        self.blocking = E
+        self.block_starts = np.array(starts)
+        self.pressure_gain = G @ E                          # dP_{k+1} / dz_b
+        D = (np.eye(N * n) - np.eye(N * n, k=-n)) @ E       # u_k - u_{k-1}
+        self.difference = D
+        self.fixed_hessian = (PRESSURE_UNIT / s.pressure_scale) ** 2 * self.pressure_gain.T \
+            @ self.pressure_gain + (PRESSURE_UNIT / s.rate_scale) ** 2 * D.T @ D
+
+    def reset(self):
+        self.u = None          # (N, n) gauge set points of the current solution
+        self.q = None          # (N, n) predicted q_1..q_N
+        self.applied = None    # set points applied at the previous sample
+        self.payload = 0.0
+        self.previous_velocity = None
+        self.solve_times, self.errors, self.times = [], [], []
+        self.qp_iterations = []
+
+    @cached_property
+    def _conic(self):
+        size = self.blocking.shape[1]
+        sparsity = ca.Sparsity.dense(size, size)
+        options = {"printLevel": "none"} if self.settings.qp_solver == "qpoases" else \
+            {"hpipm": {"iter_max": 100}, "print_problem": False}
+        return ca.conic("mpc_qp", self.settings.qp_solver,
+                        {"h": sparsity, "a": ca.Sparsity(0, size)}, options)
+
+    def _qp(self, H, g, lower, upper):
+        if self.settings.qp_solver == "box":
+            result = solve_box_qp(H, g, lower, upper)
+            self.qp_iterations.append(result.iterations)
+            return result.x
+        solution = self._conic(h=H, g=g, lbx=lower, ubx=upper)
+        self.qp_iterations.append(0)
+        return np.asarray(solution["x"]).ravel()
+
+    def estimate_payload(self, q, v, P):
+        """Update the filtered payload estimate (kg) from one measured state."""
+        s = self.settings
+        a = np.zeros(self.n) if self.previous_velocity is None else (v - self.previous_velocity) / s.dt
+        self.previous_velocity = v.copy()
+        r0, g_m = self.prediction.payload_residual(q, v, a, P)
+        raw = max(0.0, -float(g_m @ r0) / float(g_m @ g_m))
+        blend = 1.0 - np.exp(-s.dt / s.estimate_time)
+        self.payload += blend * (raw - self.payload)
+        return self.payload
+
+    def solve(self, time: float, x) -> np.ndarray:
+        """One sample: estimate the payload, take one SQP step (initial_iterations at the
+        first sample), keep the solution; returns the set points to apply now (gauge Pa)."""
+        started = clock.perf_counter()
+        with _blas().limit(limits=1, user_api="blas"):
+            command = self._solve(time, x)
+        self.solve_times.append(clock.perf_counter() - started)
+        return command
+
+    def _solve(self, time: float, x) -> np.ndarray:
+        s, N = self.settings, self.settings.horizon
+        x = _vector("measurement", x, self.layout.size)
+        q0, v0 = x[self.layout.q], x[self.layout.qd]
+        P0 = x[self.layout.p] - P_ATM
+        payload = self.estimate_payload(q0, v0, P0)
+        references = self.target.positions(time + s.dt * np.arange(1, N + 1))
+        first = self.u is None
+        if first:
+            self.u = np.tile(np.clip(P0, s.pressure_min, s.pressure_max), (N, 1))
+            self.q = np.tile(q0, (N, 1))
+            self.applied = self.u[0].copy()
+        for _ in range(s.initial_iterations if first else 1):
+            self._sqp_step(q0, v0, P0, payload, references)
+        tip = np.asarray(self.plant.model.tip_position(q0)).ravel()
+        self.times.append(time)
+        self.errors.append(float(np.linalg.norm(tip - self.target.position(time))))
+        return self.u[0].copy()
+
+    def _pressures(self, P0, u):
+        """P_1..P_N (N, n) from P_0 and the held set points, exactly."""
+        a, pressures, P = self.decay, [], P0
+        for u_k in u:
+            P = a * P + (1.0 - a) * u_k
+            pressures.append(P)
+        return np.array(pressures)
+
+    def _sqp_step(self, q0, v0, P0, payload, references):
+        s, n, N = self.settings, self.n, self.settings.horizon
+        P = self._pressures(P0, self.u)
+        q_prev = np.vstack([q0, self.q[:-1]])
+        v_prev = np.vstack([v0, np.diff(np.vstack([q0, self.q]), axis=0)[:-1] / s.dt])
+        R, R_next, R_q, R_v, R_P, tip, J_tip = self.prediction.stages(
+            self.q.T, q_prev.T, v_prev.T, P.T, payload)
+        G = self.pressure_gain * PRESSURE_UNIT               # dP / dz, z = du / PRESSURE_UNIT
+        width = self.blocking.shape[1]
+        c_q, S_q = np.zeros(n), np.zeros((n, width))
+        c_v, S_v = np.zeros(n), np.zeros((n, width))
+        offsets, sensitivities = [], []
+        tip_offsets, tip_gains = [], []
+        for k in range(N):
+            block = slice(k * n, (k + 1) * n)
+            rhs_c = R[:, k] + R_q[:, block] @ c_q + R_v[:, block] @ c_v
+            rhs_S = R_q[:, block] @ S_q + R_v[:, block] @ S_v + R_P[:, k:k + 1] * G[block]
+            step = -np.linalg.solve(R_next[:, block], np.column_stack([rhs_c, rhs_S]))
+            c_next, S_next = step[:, 0], step[:, 1:]
+            c_v, S_v = (c_next - c_q) / s.dt, (S_next - S_q) / s.dt
+            c_q, S_q = c_next, S_next
+            offsets.append(c_q)
+            sensitivities.append(S_q)
+            J = J_tip[:, block]
+            tip_offsets.append(tip[:, k] + J @ c_q - references[k])
+            tip_gains.append(J @ S_q)
+        e = np.concatenate(tip_offsets) / s.tip_scale
+        T = np.vstack(tip_gains) / s.tip_scale
+        u = self.u.ravel() / PRESSURE_UNIT
+        changes = np.diff(np.vstack([self.applied, self.u]), axis=0).ravel() / PRESSURE_UNIT
+        w_p = (PRESSURE_UNIT / s.pressure_scale) ** 2
+        w_r = (PRESSURE_UNIT / s.rate_scale) ** 2
+        D, E = self.difference, self.blocking
+        H = T.T @ T + self.fixed_hessian
+        g = T.T @ e + w_p * self.pressure_gain.T @ (P.ravel() / PRESSURE_UNIT) \
+            + w_r * D.T @ changes
+        held = self.u[self.block_starts] / PRESSURE_UNIT    # the moves of the (blocked) guess
+        lower = (s.pressure_min / PRESSURE_UNIT - held).ravel()
+        upper = (s.pressure_max / PRESSURE_UNIT - held).ravel()
+        dz = self._qp(0.5 * (H + H.T), g, lower, upper)
+        self.u = np.clip((u + E @ dz) * PRESSURE_UNIT, s.pressure_min, s.pressure_max).reshape(N, n)
+        self.q = self.q + np.array([c + S @ dz for c, S in zip(offsets, sensitivities)])
+
+    def advance(self):
+        """Shift the solution one sample (the warm start of the next sample's SQP step)."""
+        if self.u is None:
+            return
+        self.applied = self.u[0].copy()
+        shifted = np.vstack([self.u[1:], self.u[-1:]])
+        self.u = shifted[self.block_starts][self.block_of]  # held over each block again
+        self.q = np.vstack([self.q[1:], self.q[-1:]])
+
+    def save_state(self):
+        return (None if self.u is None else (self.u.copy(), self.q.copy(), self.applied.copy()),
+                self.payload, None if self.previous_velocity is None else self.previous_velocity.copy(),
+                len(self.times))
+
+    def restore_state(self, token):
+        solution, self.payload, self.previous_velocity, samples = token
+        for record in (self.times, self.errors, self.solve_times):
+            del record[samples:]
+        if solution is None:
+            self.u = self.q = self.applied = None
+        else:
+            self.u, self.q, self.applied = (array.copy() for array in solution)
+
+    def report(self, tracking_from: float = 0.0) -> dict:
+        """Tracking error at the samples from `tracking_from` (s) on: RMS, max and mean (m);
+        solve times of every sample (s): median, 99th percentile, max; the final payload
+        estimate (kg)."""
+        times, errors = np.array(self.times), np.array(self.errors)
+        counted = errors[times >= tracking_from - 1e-12]
+        solve = np.array(self.solve_times)
+        tracking = {"from_s": float(tracking_from), "samples": int(counted.size)}
+        if counted.size:
+            tracking.update(rms_m=float(np.sqrt(np.mean(counted ** 2))), max_m=float(counted.max()),
+                            mean_m=float(counted.mean()))
+        timing = {"samples": int(solve.size)}
+        if solve.size:
+            timing.update(median_s=float(np.median(solve)), p99_s=float(np.percentile(solve, 99)),
+                          max_s=float(solve.max()))
+        return {"tracking": tracking, "solve_time": timing, "payload_estimate_kg": float(self.payload),
+                "model": self.settings.model, "horizon": self.settings.horizon,
+                "qp_solver": self.settings.qp_solver}

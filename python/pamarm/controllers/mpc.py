@@ -102,6 +102,21 @@ class MpcSettings:
         require_integer("initial_iterations", self.initial_iterations, 1, 100)
 
 
+@dataclass
+class Condensed:
+    """One SQP step's linearized prediction over the horizon k = 1..N, affine in the moves
+    z: pressures P (N, n, gauge Pa) of the guess, stage residuals R (n, N) at the guess,
+    q_k = guess + q_offsets[k] + q_gains[k] z, tip_k - target_k = tip_errors[k] +
+    tip_gains[k] z (m)."""
+
+    pressures: np.ndarray
+    residual: np.ndarray
+    q_offsets: np.ndarray
+    q_gains: np.ndarray
+    tip_errors: np.ndarray
+    tip_gains: np.ndarray
+
+
 def move_blocks(horizon: int, moves: int) -> list:
     """First sample of each of `moves` blocks of set points held together over `horizon`
     samples: block b starts at round(horizon (b / moves)^2), at least one sample after the
@@ -280,19 +295,21 @@ class RtiMpc:
             pressures.append(P)
         return np.array(pressures)
 
-    def _sqp_step(self, q0, v0, P0, payload, references):
+    def condense(self, q0, v0, P0, payload, references) -> "Condensed":
+        """The QP of one SQP step at the current guess (self.u, self.q): the stage
+        constraints linearized and eliminated (module docstring), the tip over the horizon
+        affine in the moves z (set-point changes in PRESSURE_UNIT)."""
         s, n, N = self.settings, self.n, self.settings.horizon
         P = self._pressures(P0, self.u)
         q_prev = np.vstack([q0, self.q[:-1]])
         v_prev = np.vstack([v0, np.diff(np.vstack([q0, self.q]), axis=0)[:-1] / s.dt])
         R, R_next, R_q, R_v, R_P, tip, J_tip = self.prediction.stages(
             self.q.T, q_prev.T, v_prev.T, P.T, payload)
-        G = self.pressure_gain * PRESSURE_UNIT               # dP / dz, z = du / PRESSURE_UNIT
+        G = self.pressure_gain * PRESSURE_UNIT               # dP / dz
         width = self.blocking.shape[1]
         c_q, S_q = np.zeros(n), np.zeros((n, width))
         c_v, S_v = np.zeros(n), np.zeros((n, width))
-        offsets, sensitivities = [], []
-        tip_offsets, tip_gains = [], []
+        offsets, sensitivities, tip_offsets, tip_gains = [], [], [], []
         for k in range(N):
             block = slice(k * n, (k + 1) * n)
             rhs_c = R[:, k] + R_q[:, block] @ c_q + R_v[:, block] @ c_v
@@ -306,22 +323,29 @@ class RtiMpc:
             J = J_tip[:, block]
             tip_offsets.append(tip[:, k] + J @ c_q - references[k])
             tip_gains.append(J @ S_q)
-        e = np.concatenate(tip_offsets) / s.tip_scale
-        T = np.vstack(tip_gains) / s.tip_scale
+        return Condensed(pressures=P, residual=R, q_offsets=np.array(offsets),
+                         q_gains=np.array(sensitivities), tip_errors=np.array(tip_offsets),
+                         tip_gains=np.array(tip_gains))
+
+    def _sqp_step(self, q0, v0, P0, payload, references):
+        s, n, N = self.settings, self.n, self.settings.horizon
+        condensed = self.condense(q0, v0, P0, payload, references)
+        e = condensed.tip_errors.ravel() / s.tip_scale
+        T = condensed.tip_gains.reshape(3 * N, -1) / s.tip_scale
         u = self.u.ravel() / PRESSURE_UNIT
         changes = np.diff(np.vstack([self.applied, self.u]), axis=0).ravel() / PRESSURE_UNIT
         w_p = (PRESSURE_UNIT / s.pressure_scale) ** 2
         w_r = (PRESSURE_UNIT / s.rate_scale) ** 2
-        D, E = self.difference, self.blocking
         H = T.T @ T + self.fixed_hessian
-        g = T.T @ e + w_p * self.pressure_gain.T @ (P.ravel() / PRESSURE_UNIT) \
-            + w_r * D.T @ changes
+        g = T.T @ e + w_p * self.pressure_gain.T @ (condensed.pressures.ravel() / PRESSURE_UNIT) \
+            + w_r * self.difference.T @ changes
         held = self.u[self.block_starts] / PRESSURE_UNIT    # the moves of the (blocked) guess
         lower = (s.pressure_min / PRESSURE_UNIT - held).ravel()
         upper = (s.pressure_max / PRESSURE_UNIT - held).ravel()
         dz = self._qp(0.5 * (H + H.T), g, lower, upper)
-        self.u = np.clip((u + E @ dz) * PRESSURE_UNIT, s.pressure_min, s.pressure_max).reshape(N, n)
-        self.q = self.q + np.array([c + S @ dz for c, S in zip(offsets, sensitivities)])
+        self.u = np.clip((u + self.blocking @ dz) * PRESSURE_UNIT, s.pressure_min,
+                         s.pressure_max).reshape(N, n)
+        self.q = self.q + condensed.q_offsets + condensed.q_gains @ dz
 
     def advance(self):
         """Shift the solution one sample (the warm start of the next sample's SQP step)."""

@@ -1,0 +1,211 @@
+"""The nonlinear MPC by real-time iterations (pamarm.controllers.mpc) and its scenario block:
+stage Jacobians and the condensed tip sensitivities against finite differences of the
+nonlinear prediction, the payload estimate against forward statics, the box QP against
+qpOASES, bad block options, the SSP refusal, and closed-loop tracking with a payload step in
+the full FMU co-simulation of scenarios/mpc_track.toml."""
+
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pamarm.arm.build import ArmBuild
+from pamarm.arm.statics import forward_statics
+from pamarm.controllers.box_qp import solve_box_qp
+from pamarm.controllers.mpc import MpcSettings, Prediction, RtiMpc, move_blocks
+from pamarm.controllers.targets import CircleTarget
+from pamarm.errors import InputError, PamarmError
+from pamarm.plant import ActuatedArm
+from pamarm.scenarios import load_scenario
+from pamarm.scenarios.runner import run_scenario
+from pamarm.units import P_ATM
+
+SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "mpc_track.toml"
+PRESSURES = np.array([40e3, 10e3, 0.0, 0.0, 30e3, 5e3, 20e3, 0.0, 45e3])
+
+
+@pytest.fixture(scope="module")
+def plant():
+    return ActuatedArm.from_build(ArmBuild(n_sections=3, damping=50.0))
+
+
+@pytest.fixture(scope="module")
+def pose(plant):
+    """A static pose at PRESSURES (gauge) with a 30 g payload."""
+    return forward_statics(plant.model, PRESSURES, 0.03)
+
+
+def _small(plant, model):
+    """An MPC of a 4-sample horizon, 2 moves, its Functions in CasADi's interpreter."""
+    settings = MpcSettings(horizon=4, moves=2, model=model)
+    return RtiMpc(plant, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0), settings, compiled=False)
+
+
+@pytest.mark.parametrize("model", ["inertial", "quasi_static"])
+def test_stage_jacobians_match_finite_differences(plant, pose, model):
+    prediction = Prediction(plant, MpcSettings(horizon=1, moves=1, model=model), compiled=False)
+    rng = np.random.default_rng(3)
+    n = plant.n
+    args = [pose.q + 1e-4 * rng.standard_normal(n), pose.q, 0.01 * rng.standard_normal(n),
+            PRESSURES + 5e3, 0.03]
+    R, R_next, R_q, R_v, R_P, tip, J_tip = prediction.stages(*[np.reshape(a, (-1, 1)) if
+                                                               np.ndim(a) else a for a in args])
+    for index, (analytic, scale) in enumerate([(R_next, 1e-7), (R_q, 1e-7), (R_v, 1e-6),
+                                               (R_P, 1.0)]):
+        numeric = np.zeros((n, n))
+        for j in range(n):
+            plus, minus = [np.array(a, dtype=float) for a in args[:4]], [np.array(a, dtype=float) for a in args[:4]]
+            plus[index][j] += scale
+            minus[index][j] -= scale
+            numeric[:, j] = (prediction.stages(*[a[:, None] for a in plus], 0.03)[0]
+                             - prediction.stages(*[a[:, None] for a in minus], 0.03)[0]).ravel() / (2 * scale)
+        expected = np.diag(R_P.ravel()) if index == 3 else analytic
+        assert np.allclose(expected, numeric, rtol=1e-5, atol=1e-6 * np.abs(numeric).max()), index
+    numeric_tip = np.column_stack([
+        (np.asarray(plant.model.tip_position(args[0] + 1e-7 * e)) -
+         np.asarray(plant.model.tip_position(args[0] - 1e-7 * e))).ravel() / 2e-7 for e in np.eye(n)])
+    assert np.allclose(J_tip, numeric_tip, rtol=1e-6, atol=1e-9)
+    if model == "quasi_static":
+        assert not np.any(R_q) and not np.any(R_v)      # the statics do not see the past
+
+
+def _rollout(mpc, q0, v0, P0, payload, references, iterations=8):
+    """The exact nonlinear prediction of mpc.u: Newton on every stage constraint (the
+    condensing's offsets at zero moves are the Newton step of the stacked constraints)."""
+    mpc.q = np.tile(q0, (mpc.settings.horizon, 1))
+    for _ in range(iterations):
+        condensed = mpc.condense(q0, v0, P0, payload, references)
+        mpc.q = mpc.q + condensed.q_offsets
+    condensed = mpc.condense(q0, v0, P0, payload, references)
+    assert np.max(np.abs(condensed.residual)) < 1e-8      # the prediction is converged
+    return condensed
+
+
+@pytest.mark.parametrize("model", ["inertial", "quasi_static"])
+def test_condensed_tip_sensitivities_match_finite_differences(plant, pose, model):
+    mpc = _small(plant, model)
+    N, n = mpc.settings.horizon, plant.n
+    q0, v0 = pose.q, np.zeros(n)
+    P0 = PRESSURES
+    references = mpc.target.positions(0.02 * np.arange(1, N + 1))
+    base = np.tile(PRESSURES + 20e3, (N, 1))
+    mpc.u = base.copy()
+    condensed = _rollout(mpc, q0, v0, P0, 0.03, references)
+    gains = condensed.tip_gains.reshape(3 * N, -1)
+    moves = mpc.blocking.shape[1]
+    numeric = np.zeros_like(gains)
+    h = 1e-3                                            # in PRESSURE_UNIT: 100 Pa
+    for j in range(moves):
+        tips = []
+        for sign in (1.0, -1.0):
+            mpc.u = base + sign * h * 1e5 * mpc.blocking[:, j].reshape(N, n)
+            tips.append(_rollout(mpc, q0, v0, P0, 0.03, references).tip_errors.ravel())
+        numeric[:, j] = (tips[0] - tips[1]) / (2 * h)
+    assert np.abs(gains).max() > 1e-4                   # the set points move the tip
+    assert np.allclose(gains, numeric, rtol=1e-4, atol=1e-6 * np.abs(numeric).max())
+
+
+def test_payload_estimate_recovers_a_static_payload(plant, pose):
+    """At rest the residual of Seed Eq. 6.24 vanishes only at the true payload (forward
+    statics solved with 30 g): the estimate's least-squares solution finds it."""
+    mpc = _small(plant, "inertial")
+    r0, g_m = mpc.prediction.payload_residual(pose.q, np.zeros(plant.n), np.zeros(plant.n), PRESSURES)
+    assert -g_m @ r0 / (g_m @ g_m) == pytest.approx(0.03, rel=1e-6)
+    assert np.max(np.abs(r0 + 0.03 * g_m)) < 1e-6
+
+
+def test_box_qp_matches_qpoases_and_kkt():
+    rng = np.random.default_rng(7)
+    size = 40
+    A = rng.standard_normal((size, size))
+    H = A @ A.T + 0.1 * np.eye(size)
+    g = 3.0 * rng.standard_normal(size)
+    lower, upper = -rng.uniform(0.0, 0.5, size), rng.uniform(0.0, 0.5, size)
+    result = solve_box_qp(H, g, lower, upper)
+    qp = ca.conic("box", "qpoases", {"h": ca.Sparsity.dense(size, size), "a": ca.Sparsity(0, size)},
+                  {"printLevel": "none"})
+    reference = np.asarray(qp(h=H, g=g, lbx=lower, ubx=upper)["x"]).ravel()
+    assert result.converged
+    assert np.allclose(result.x, reference, atol=1e-8)
+    gradient = H @ result.x + g
+    free = (result.x > lower) & (result.x < upper)
+    assert 0 < free.sum() < size                       # both free and bound variables
+    assert np.max(np.abs(gradient[free])) < 1e-8
+    assert np.all(gradient[result.x <= lower] >= -1e-8) and np.all(gradient[result.x >= upper] <= 1e-8)
+
+
+def test_move_blocks_start_short_and_cover_the_horizon():
+    assert move_blocks(15, 5) == [0, 1, 2, 5, 10]
+    assert move_blocks(4, 4) == [0, 1, 2, 3]
+    assert move_blocks(10, 1) == [0]
+
+
+@pytest.mark.parametrize("key, value, expected", [
+    ("horizon", 0, "blocks.mpc.horizon"),
+    ("moves", 40, "blocks.mpc.moves"),
+    ("model", "koopman", "blocks.mpc.model"),
+    ("qp_solver", "simplex", "blocks.mpc.qp_solver"),
+    ("sample_time", "15.5ms", "blocks.mpc.sample_time"),
+    ("tip_scale", "1kg", "blocks.mpc.tip_scale"),
+    ("pressure_max", "700kPa", "blocks.mpc.pressure_max"),
+    ("target", {"centre": [0, 0, 0.84], "radius": "5cm"}, "blocks.mpc.target"),
+    ("target", {"centre": [0, 0], "radius": "5cm", "period": "4s"}, "blocks.mpc.target.centre"),
+    ("target", {"centre": [0, 0, 0.84], "radius": "-5cm", "period": "4s"}, "blocks.mpc.target.radius"),
+    ("target", {"centre": [0, 0, 0.84], "radius": "5cm", "period": "4s", "speed": 1},
+     "blocks.mpc.target.speed"),
+    ("tracking_from", "-1s", "blocks.mpc.tracking_from"),
+])
+def test_bad_mpc_options_are_refused_in_one_line(tmp_path, key, value, expected):
+    scenario = load_scenario(SCENARIO).override({f"blocks.mpc.{key}": value})
+    with pytest.raises(PamarmError) as caught:
+        run_scenario(scenario, tmp_path / "out", plots=False, echo=lambda text: None)
+    message = str(caught.value)
+    assert expected in message and "\n" not in message
+    assert not (tmp_path / "out").exists()              # refused before any work
+
+
+def test_settings_refuse_bad_values_naming_the_field():
+    with pytest.raises(InputError, match="pressure_max"):
+        MpcSettings(pressure_min=300e3, pressure_max=200e3)
+    with pytest.raises(InputError, match="estimate_time"):
+        MpcSettings(estimate_time=0.0)
+
+
+def test_ssp_refuses_the_mpc_block(tmp_path):
+    from pamarm.scenarios.ssp import export_ssp
+
+    with pytest.raises(InputError) as caught:
+        export_ssp(load_scenario(SCENARIO), {}, tmp_path / "mpc.ssp")
+    assert caught.value.field == "blocks.mpc" and "no FMU form" in str(caught.value)
+
+
+def test_mpc_tracks_the_circle_and_recovers_from_a_payload_step(tmp_path):
+    """A short mpc_track: converge from hanging in 1 s, track, a 100 g payload at 1.6 s.
+    Bounds with margin over what was measured (the tip within 0.49 mm of the target over
+    1.0-1.6 s, 3.6 mm peak after the step, 0.51 mm over 2.3-2.6 s)."""
+    scenario = load_scenario(SCENARIO).override({
+        "master.stop_time": "2.6s", "blocks.load.time": "1.6s", "blocks.mpc.tracking_from": "1s"})
+    reports = []
+    runs = run_scenario(scenario, tmp_path, plots=False, echo=lambda text: None, report=reports.append)
+    frame = runs[0][1].frame
+    t = frame["time"].to_numpy()
+    tip = frame[[f"arm.tip_position[{k}]" for k in (1, 2, 3)]].to_numpy()
+    error = np.linalg.norm(tip - CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0).positions(t), axis=1)
+
+    def worst(start, stop):
+        return error[(t >= start - 1e-9) & (t < stop - 1e-9)].max()
+
+    assert worst(0.0, 0.1) > 0.05                       # it starts 58 mm away, hanging
+    assert worst(1.0, 1.6) < 1e-3
+    assert 1e-3 < worst(1.6, 2.0) < 10e-3               # the payload step disturbs it ...
+    assert worst(2.3, 2.6) < 1.5e-3                     # ... and it is back
+    samples = np.isclose(np.mod(t + 1e-9, 0.02), 0.0, atol=1e-6)
+    assert np.allclose(frame["mpc.error"].to_numpy()[samples], error[samples], atol=1e-9)
+    report = reports[0]["blocks"]["mpc"]
+    assert report["tracking"]["samples"] == 81 and report["tracking"]["from_s"] == 1.0
+    assert report["tracking"]["max_m"] == pytest.approx(worst(1.0, 2.61), rel=1e-6)
+    assert report["payload_estimate_kg"] == pytest.approx(0.1, rel=0.05)
+    assert report["solve_time"]["samples"] == 131
+    assert np.all(frame["mpc.p_set[1]"].between(0.0, 621e3))
+    assert np.all(frame.filter(like="chamber").filter(like="p_gauge").to_numpy() > -P_ATM)

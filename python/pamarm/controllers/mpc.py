@@ -16,8 +16,9 @@ Prediction model, per sample dt over a horizon of N samples:
 Each sample linearizes R at the shifted trajectory (q_k, P_k) and eliminates the stage
 variables exactly through the linearized constraint, dq_{k+1} = -R_q+^-1 (R + R_q dq_k +
 R_v dv_k + R_P dP_{k+1}) (condensing), leaving a dense QP in the set-point changes with box
-bounds (pressure range), solved by projected Newton (pamarm.controllers.box_qp) or, for
-comparison, by CasADi's qpOASES or HPIPM. Cost: tip error (tip_scale), pressure magnitude
+bounds (pressure range), solved by a primal active-set method (pamarm.controllers.box_qp)
+or, for comparison, by CasADi's qpOASES (HPIPM through ca.conic needs the stage structure
+of an uncondensed QP: on this dense one CasADi 3.8.2's interface crashes). Cost: tip error (tip_scale), pressure magnitude
 (pressure_scale: of the redundant set points, 9 PAMs for 3 tip coordinates, the lowest) and
 set-point changes (rate_scale), by Bryson's rule.
 
@@ -45,7 +46,7 @@ from .box_qp import solve_box_qp
 from .discrete import _vector
 
 MODELS = ("quasi_static", "inertial")
-QP_SOLVERS = ("box", "qpoases", "hpipm")
+QP_SOLVERS = ("box", "qpoases")
 PRESSURE_UNIT = 1e5
 """Pa: the QP's variables are set-point changes in this unit (well-scaled Hessian)."""
 
@@ -234,10 +235,8 @@ class RtiMpc:
     def _conic(self):
         size = self.blocking.shape[1]
         sparsity = ca.Sparsity.dense(size, size)
-        options = {"printLevel": "none"} if self.settings.qp_solver == "qpoases" else \
-            {"hpipm": {"iter_max": 100}, "print_problem": False}
         return ca.conic("mpc_qp", self.settings.qp_solver,
-                        {"h": sparsity, "a": ca.Sparsity(0, size)}, options)
+                        {"h": sparsity, "a": ca.Sparsity(0, size)}, {"printLevel": "none"})
 
     def _qp(self, H, g, lower, upper):
         if self.settings.qp_solver == "box":

@@ -1,0 +1,87 @@
+"""Closed-loop NMPC figures: scenarios/mpc_track.toml in the full FMU co-simulation (supply,
+9 valves, 9 chambers, the arm; the tip on a 5 cm circle, 4 s lap, 100 g payload at 6 s).
+
+Prints the tip tracking error after the first lap (from 4 s: RMS, max, mean; at the MPC's
+20 ms samples, from the block's report, and at every 10 ms output row against the circle),
+the error in the second after the payload step and in the last lap, the MPC's solve time
+per sample (median, 99th percentile, max over every sample of the run) and the machine's
+load. With --compare it also runs the quasi-static prediction model and qpOASES in place of
+the box QP (the choices the defaults were measured against). Goals (issue 15): RMS < 2 mm,
+median < 10 ms, 99th percentile < 20 ms. Prints figures; no limits.
+Run: .venv/bin/python benchmarks/bench_mpc.py [--compare]
+"""
+
+import argparse
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from pamarm.scenarios import load_scenario
+from pamarm.scenarios.blocks import mpc_parameters
+from pamarm.scenarios.runner import run_scenario
+from pamarm.units import quantity
+
+SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "mpc_track.toml"
+
+
+def rms(values) -> float:
+    return float(np.sqrt(np.mean(np.square(values))))
+
+
+def run(overrides: dict) -> dict:
+    """One run of mpc_track (with overrides): the block's report and the frame's errors."""
+    scenario = load_scenario(SCENARIO).override(overrides)
+    block = next(b for b in scenario.blocks if b.type == "mpc")
+    _, circle, _, _ = mpc_parameters(scenario, block.name, block.options)
+    load = next(b for b in scenario.blocks if b.name == "load")
+    step = quantity(load.options["time"], "s", "blocks.load.time")
+    reports = []
+    with tempfile.TemporaryDirectory() as out:
+        runs = run_scenario(scenario, out, plots=False, echo=lambda text: None, report=reports.append)
+    frame = runs[0][1].frame
+    t = frame["time"].to_numpy()
+    tip = frame[[f"arm.tip_position[{k}]" for k in (1, 2, 3)]].to_numpy()
+    error = np.linalg.norm(tip - circle.positions(t), axis=1)
+    report = reports[0]["blocks"][block.name]
+
+    def window(start, stop):
+        chosen = error[(t >= start - 1e-9) & (t < stop - 1e-9)]
+        return rms(chosen), float(chosen.max())
+
+    return {"report": report, "after_first_lap": window(report["tracking"]["from_s"], t[-1] + 1),
+            "after_step": window(step, step + 1.0), "last_lap": window(t[-1] - 4.0, t[-1] + 1),
+            "wall": runs[0][1].stats["wall_time"]}
+
+
+def show(label: str, figures: dict) -> None:
+    report = figures["report"]
+    tracking, timing = report["tracking"], report["solve_time"]
+    load = os.getloadavg()[0]
+    print(f"{label} (load {load:.2f}; run {figures['wall']:.1f} s wall)")
+    print(f"  tracking from {tracking['from_s']:g} s, MPC samples ({tracking['samples']}): "
+          f"RMS {tracking['rms_m'] * 1e3:.3f} mm, max {tracking['max_m'] * 1e3:.3f} mm, "
+          f"mean {tracking['mean_m'] * 1e3:.3f} mm")
+    (r1, m1), (r2, m2), (r3, m3) = figures["after_first_lap"], figures["after_step"], figures["last_lap"]
+    print(f"  every 10 ms output row: RMS {r1 * 1e3:.3f} mm, max {m1 * 1e3:.3f} mm; "
+          f"first second after the payload step RMS {r2 * 1e3:.3f} mm, max {m2 * 1e3:.3f} mm; "
+          f"last lap RMS {r3 * 1e3:.3f} mm, max {m3 * 1e3:.3f} mm")
+    print(f"  MPC step over {timing['samples']} samples: median {timing['median_s'] * 1e3:.2f} ms, "
+          f"99th percentile {timing['p99_s'] * 1e3:.2f} ms, max {timing['max_s'] * 1e3:.1f} ms; "
+          f"payload estimate {report['payload_estimate_kg'] * 1e3:.1f} g (true 100 g)")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--compare", action="store_true",
+                        help="also run the quasi-static model and qpOASES")
+    arguments = parser.parse_args()
+    show("mpc_track (inertial model, box QP)", run({}))
+    if arguments.compare:
+        show("mpc_track, quasi-static model", run({"blocks.mpc.model": "quasi_static"}))
+        show("mpc_track, qpOASES", run({"blocks.mpc.qp_solver": "qpoases"}))
+
+
+if __name__ == "__main__":
+    main()

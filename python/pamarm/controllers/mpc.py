@@ -304,27 +304,30 @@ class RtiMpc:
         v_prev = np.vstack([v0, np.diff(np.vstack([q0, self.q]), axis=0)[:-1] / s.dt])
         R, R_next, R_q, R_v, R_P, tip, J_tip = self.prediction.stages(
             self.q.T, q_prev.T, v_prev.T, P.T, payload)
-        G = self.pressure_gain * PRESSURE_UNIT               # dP / dz
-        width = self.blocking.shape[1]
-        c_q, S_q = np.zeros(n), np.zeros((n, width))
-        c_v, S_v = np.zeros(n), np.zeros((n, width))
-        offsets, sensitivities, tip_offsets, tip_gains = [], [], [], []
+        G = (self.pressure_gain * PRESSURE_UNIT).reshape(N, n, -1)     # dP_k / dz
+        stacked = [M.reshape(n, N, n).transpose(1, 0, 2) for M in (R_next, R_q, R_v)]
+        inverse = np.linalg.inv(stacked[0])                # one batched call for all stages
+        forced = inverse @ (R_P.T[:, :, None] * G)           # R_q+^-1 R_P dP/dz per stage
+        free = np.einsum("kij,jk->ki", inverse, R)           # R_q+^-1 R per stage
+        coupled = self.settings.model != "quasi_static"
+        if coupled:
+            past_q, past_v = inverse @ stacked[1], inverse @ stacked[2]
+        c_q, S_q = np.zeros(n), np.zeros((n, G.shape[2]))
+        c_v, S_v = c_q, S_q
+        offsets, sensitivities = np.empty((N, n)), np.empty((N, n, G.shape[2]))
         for k in range(N):
-            block = slice(k * n, (k + 1) * n)
-            rhs_c = R[:, k] + R_q[:, block] @ c_q + R_v[:, block] @ c_v
-            rhs_S = R_q[:, block] @ S_q + R_v[:, block] @ S_v + R_P[:, k:k + 1] * G[block]
-            step = -np.linalg.solve(R_next[:, block], np.column_stack([rhs_c, rhs_S]))
-            c_next, S_next = step[:, 0], step[:, 1:]
-            c_v, S_v = (c_next - c_q) / s.dt, (S_next - S_q) / s.dt
+            c_next, S_next = -free[k], -forced[k]
+            if coupled:
+                c_next = c_next - past_q[k] @ c_q - past_v[k] @ c_v
+                S_next = S_next - past_q[k] @ S_q - past_v[k] @ S_v
+                c_v, S_v = (c_next - c_q) / s.dt, (S_next - S_q) / s.dt
             c_q, S_q = c_next, S_next
-            offsets.append(c_q)
-            sensitivities.append(S_q)
-            J = J_tip[:, block]
-            tip_offsets.append(tip[:, k] + J @ c_q - references[k])
-            tip_gains.append(J @ S_q)
-        return Condensed(pressures=P, residual=R, q_offsets=np.array(offsets),
-                         q_gains=np.array(sensitivities), tip_errors=np.array(tip_offsets),
-                         tip_gains=np.array(tip_gains))
+            offsets[k], sensitivities[k] = c_q, S_q
+        J = J_tip.reshape(3, N, n).transpose(1, 0, 2)
+        tip_offsets = tip.T + np.einsum("kij,kj->ki", J, offsets) - references
+        tip_gains = J @ sensitivities
+        return Condensed(pressures=P, residual=R, q_offsets=offsets, q_gains=sensitivities,
+                         tip_errors=tip_offsets, tip_gains=tip_gains)
 
     def _sqp_step(self, q0, v0, P0, payload, references):
         s, n, N = self.settings, self.n, self.settings.horizon

@@ -183,15 +183,31 @@ def test_feedthrough_cycle_needs_a_loop_breaker():
     assert system.compile().feedthrough_order == [0, 1]
 
 
-def test_feedthrough_chain_is_settled_in_dependency_order():
+def _feedthrough_chain():
     system = System()
     system.add(Sum("last", ["x"], weights=[2.0]))
     system.add(Sum("first", ["x"], weights=[3.0]))
     system.add(Ramp("src", 0.0, 1.0, 0.0, 1.0))
     system.connect("src.y", "first.x")
     system.connect("first.y", "last.x")
-    frame = Master(system, 0.1, "jacobi").run(1.0).frame
+    return system
+
+
+def test_feedthrough_chain_is_settled_in_dependency_order():
+    """Gauss-Seidel re-evaluates the feedthrough units after its sweep, in dependency order
+    (last is added first): last.y = 2 first.y = 6 src.y at every communication point."""
+    frame = Master(_feedthrough_chain(), 0.1, "gauss-seidel").run(1.0).frame
     np.testing.assert_allclose(frame["last.y"], 6.0 * frame["time"], atol=1e-12)
+
+
+def test_jacobi_feedthrough_units_publish_the_law_of_the_inputs_they_stepped_with():
+    """Jacobi as an FMU importer runs it (set inputs, step, get outputs): each feedthrough unit
+    publishes at t + h its law of the signals of t, so the chain src -> first -> last is two
+    steps late: last.y(t) = 6 src.y(t - 2 h). The start is settled (initial outputs)."""
+    frame = Master(_feedthrough_chain(), 0.1, "jacobi").run(1.0).frame
+    expected = 6.0 * np.maximum(frame["time"] - 0.2, 0.0)
+    expected[0] = 0.0
+    np.testing.assert_allclose(frame["last.y"], expected, atol=1e-12)
 
 
 def test_failing_unit_stops_the_run_and_keeps_the_results(tmp_path):
@@ -343,7 +359,7 @@ def test_compiled_table_and_sum_match_the_python_blocks_at_every_step():
     system.add(Sum("sum", ["x", "y"], weights=[2.0, -0.5]))
     system.connect("linear.a", "sum.x")
     system.connect("hold.b", "sum.y")
-    frame = Master(system, 0.01, "jacobi").run(1.2).frame
+    frame = Master(system, 0.01, "gauss-seidel").run(1.2).frame   # the sum settled at each point
     reference = {"linear": Table("linear", times, values, outputs=["a", "b"]),
                  "hold": Table("hold", times, values, outputs=["a", "b"], interpolation="hold")}
     for row in frame.to_dict("records"):

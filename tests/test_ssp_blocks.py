@@ -1,10 +1,10 @@
 """Scenario blocks as FMUs in an exported SSP (issue 17 item 1): `pamarm ssp` exports every
 shipped scenario whose blocks have an FMU form (tables, sums, steps, ramps, state feedback,
-the compiled pressure loops; constants as parameter bindings) and refuses the others in one
-line naming the block and why. Each block FMU computes what its Python block computes,
-passes fmpy's validation, and the exported three_section_motions runs in ecos and libcosim
-as `pamarm run` runs it with the Jacobi master (all but the flow sum's output, which the
-importers evaluate a step late: bounded below)."""
+the compiled pressure loops, the discrete PID and pressure PIDs; constants as parameter
+bindings) and refuses the others in one line naming the block and why. Each block FMU
+computes what its Python block computes, passes fmpy's validation, and the exported systems
+run in ecos and libcosim as `pamarm run` runs them with the Jacobi master (which steps every
+unit as an importer does: set inputs, step, get outputs)."""
 
 import json
 import subprocess
@@ -15,26 +15,30 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from pamarm.cosim.blocks import FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
+from pamarm.cosim.element import Element
 from pamarm.errors import InputError
 from pamarm.fmu.importers import IMPORTERS, run_ssp
 from pamarm.scenarios.block_fmus import block_component, block_fmu
+from pamarm.scenarios.blocks import pressure_pid_block
 from pamarm.scenarios.runner import fmu_paths, run_scenario
 from pamarm.scenarios.spec import load_scenario
 from pamarm.scenarios.ssp import SSP_PARAMETER_SET, export_ssp
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
-EXPORTED = ["valve_step", "single_section_loads", "three_section_motions", "pam_characterization"]
+EXPORTED = ["valve_step", "single_section_loads", "three_section_motions", "pam_characterization",
+            "section_setpoint_playback"]
 """Shipped scenarios whose blocks all have an FMU form and export at once (reach_target too,
 after its OCP solve: the slow tests at the end)."""
 
-REFUSED = {"section_setpoint_playback": "blocks.pid='pressure_pid'",
-           "reach_and_hold": "blocks.hold='tip_cascade'"}
-"""Shipped scenarios with a block stepped by Python code, and how the refusal names it."""
+REFUSED = {"reach_and_hold": "blocks.hold='tip_cascade'"}
+"""Shipped scenarios with a block whose law has no FMU form, and how the refusal names it."""
 
 
 def _pamarm_ssp(scenario_path, out):
@@ -98,7 +102,7 @@ def test_every_block_fmu_validates(archives, tmp_path):
                     fmu.write_bytes(archive.read(f"resources/{block.name}.fmu"))
                     assert validate_fmu(str(fmu)) == [], (name, block.name)
                     checked += 1
-    assert checked == 6
+    assert checked == 9
 
 
 TIME_SOURCES = [
@@ -145,8 +149,67 @@ def test_a_stateless_block_component_computes_its_python_law(block):
 
 
 def test_a_block_without_an_fmu_form_is_refused_naming_it():
-    with pytest.raises(InputError, match=r"^blocks\.speed='Pid': expected a block with an FMU form"):
-        block_component(Pid("speed", kp=1.0), ["1", "1"], ["1"], 0.0)
+    class Observer(Element):
+        """A block class of its own: no law written for it."""
+
+    with pytest.raises(InputError, match=r"^blocks\.watch='Observer': expected a block with an FMU form"):
+        block_component(Observer("watch", ["a"], ["y"]), ["1"], ["1"], 0.0)
+
+
+STEP = 1e-3
+
+
+def _discrete_blocks():
+    return [Pid("pid", kp=2.0, ki=8.0, kd=0.05, filter_time=0.01, output_min=-1.0, output_max=1.5,
+                bias=0.1),
+            pressure_pid_block("ppid", {"n": 2, "kp": [2e-5, 3e-5], "ki": 2e-4, "kd": 1e-8,
+                                        "filter_time": 4e-3}, STEP)]
+
+
+def _slave(path):
+    description = read_model_description(str(path))
+    slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(str(path)),
+                      modelIdentifier=description.coSimulation.modelIdentifier, instanceName="b")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    return slave, {v.name: v.valueReference for v in description.modelVariables}, description
+
+
+@pytest.mark.parametrize("block", _discrete_blocks(), ids=lambda b: b.name)
+def test_a_discrete_block_fmu_steps_as_its_python_block(block):
+    """Random inputs, saturation and the anti-windup included: the FMU's outputs before each
+    doStep equal the block's update_outputs, bitwise, over 300 samples (one update per step);
+    the FMU is Co-Simulation only, at its fixed sample, and validates."""
+    units_in = [unit or "1" for unit in block.input_units]
+    path = block_fmu(block, units_in, ["1"] * len(block.outputs), 0.0, sample=STEP)
+    assert validate_fmu(str(path)) == []
+    slave, references, description = _slave(path)
+    assert description.modelExchange is None
+    assert description.coSimulation.canHandleVariableCommunicationStepSize is False
+    scale = 1.0 if isinstance(block, Pid) else 4e4
+    inputs = np.random.default_rng(3).normal(size=(300, len(block.inputs))) * scale
+    block.initialize(0.0, 1.0)
+    saturated = 0
+    for k, u in enumerate(inputs):
+        block.u[:] = u
+        block.update_outputs(k * STEP)
+        slave.setReal([references[n] for n in block.inputs], list(u))
+        assert slave.getReal([references[n] for n in block.outputs]) == list(block.y), k
+        saturated += int(np.any(np.abs(block.y) == 1.0))
+        block.step(k * STEP, STEP)
+        slave.doStep(k * STEP, STEP)
+    assert saturated > 10   # the clamps and the anti-windup took part
+    slave.terminate()
+    slave.freeInstance()
+
+
+def test_a_discrete_block_fmu_refuses_another_step_size():
+    block = _discrete_blocks()[0]
+    slave, _, _ = _slave(block_fmu(block, ["1", "1"], ["1"], 0.0, sample=STEP))
+    with pytest.raises(FMICallException):
+        slave.doStep(0.0, 2 * STEP)
 
 
 def test_a_unit_an_fmu_cannot_declare_is_refused_naming_the_port():
@@ -174,47 +237,79 @@ def motions(tmp_path_factory):
     return archive, frame, scenario.master["step"]
 
 
+def _relative_errors(result, ours, names):
+    """Largest difference over the run of each signal, relative to its largest magnitude."""
+    errors = {}
+    for name in names:
+        reference = ours[name].to_numpy()[1:]
+        errors[name] = np.max(np.abs(result[name] - reference)) / np.max(np.abs(reference))
+    return errors
+
+
+FEEDTHROUGH = ["drawn.y", "valve7.m_flow_chamber", "valve7.m_flow_supply"]
+"""Outputs of units with direct feedthrough (the flow sum, a valve's flows): computed from
+the inputs the unit stepped with, in `pamarm run` Jacobi and in the importers alike."""
+
+
 @pytest.mark.parametrize("importer", IMPORTERS)
 def test_importers_run_three_section_motions_as_pamarm_runs_jacobi(motions, importer):
     """The block FMUs (the command table, the supply's flow sum) step in parallel with the
     others, as the Jacobi master steps the Python blocks: the same numbers to 1e-9 of each
-    signal's largest magnitude over the run, the table's breakpoints included."""
+    signal's largest magnitude over the run, the table's breakpoints included, the supply's
+    delivered mass (the integral of the flow sum) too. libcosim reports every output as it
+    transfers it, so the feedthrough outputs agree as well; ecos reports an FMU's outputs
+    after it has handed the FMU the inputs of the next step (test below)."""
     archive, ours, step = motions
-    result = run_ssp(importer, archive, STOP, step, SIGNALS + LAGGING, SSP_PARAMETER_SET)
+    names = SIGNALS + ["supply.m_delivered"] + (FEEDTHROUGH if importer == "libcosimpy" else [])
+    result = run_ssp(importer, archive, STOP, step, names, SSP_PARAMETER_SET)
     assert np.allclose(result["time"], ours["time"].to_numpy()[1:], atol=1e-9)
     assert ours["chamber7.p"].iloc[-1] > 2e5 and abs(ours["arm.qd[7]"]).max() > 1e-3   # it moves
-    for name in SIGNALS:
-        reference = ours[name].to_numpy()[1:]
-        error = np.max(np.abs(result[name] - reference))
-        assert error <= 1e-9 * np.max(np.abs(reference)), (name, error)
+    assert ours["drawn.y"].max() > 1e-3
+    errors = _relative_errors(result, ours, names)
+    assert max(errors.values()) <= 1e-9, errors
 
 
-LAGGING = ["drawn.y", "supply.m_delivered"]
-"""The flow sum's output and what the supply integrates of it (see the test below)."""
+def test_ecos_reports_a_feedthrough_output_for_the_inputs_it_has_just_set(motions):
+    """ecos reads an FMU's outputs after the step's transfers have set its inputs for the
+    next step, so the flow sum it reports at t + h is the sum of the valves' flows of t + h
+    (those `pamarm run` publishes at t + h), while the sum that reaches the supply (and the
+    sum `pamarm run` records) is that of the flows of t: the supply's delivered mass agrees
+    to 1e-9 (test above) although drawn.y as reported does not (it leads by a step)."""
+    archive, ours, step = motions
+    result = run_ssp("ecospy", archive, STOP, step, ["drawn.y"], SSP_PARAMETER_SET)
+    flows = sum(ours[f"valve{k}.m_flow_supply"].to_numpy()[1:] for k in range(1, 10))
+    assert np.max(np.abs(result["drawn.y"] - flows)) <= 1e-9 * np.max(np.abs(flows))
+    assert np.max(np.abs(result["drawn.y"] - ours["drawn.y"].to_numpy()[1:])) > 1e-3 * np.max(flows)
+
+
+PLAYBACK_STOP = 0.5
+PLAYBACK_SIGNALS = ["chamber1.p", "chamber3.p", "valve1.spool_position", "arm.q[1]",
+                    "arm.tip_position[1]", "supply.m_delivered"]
+
+
+@pytest.fixture(scope="module")
+def playback(tmp_path_factory):
+    """section_setpoint_playback (Jacobi, PLAYBACK_STOP s): its SSP (the set-point table, the
+    pressure PIDs and the flow sum as block FMUs) and its `pamarm run` frame."""
+    folder = tmp_path_factory.mktemp("playback")
+    scenario = load_scenario(SCENARIOS / "section_setpoint_playback.toml").override(
+        {"master.stop_time": PLAYBACK_STOP, "master.algorithm": "jacobi", "master.output_interval": "1ms"})
+    archive = export_ssp(scenario, fmu_paths(scenario), folder / "playback.ssp", warn=lambda m: None)
+    frame = run_scenario(scenario, folder / "run", plots=False, echo=lambda line: None)[0][1].frame
+    return archive, frame, scenario.master["step"]
 
 
 @pytest.mark.parametrize("importer", IMPORTERS)
-def test_a_feedthrough_block_fmu_in_an_importer_lags_by_up_to_a_step(motions, importer):
-    """The sum `drawn` is a stateless FMU whose output follows its inputs, the valves' supply
-    flows, which follow the valves' own inputs (the chamber pressures) directly. pamarm's
-    Jacobi master re-evaluates such a chain at every communication point after all units
-    have stepped; the importers do not: libcosim hands drawn the flows of the previous
-    communication point, ecos flows computed from inputs of its own point of the step. So
-    exact equality is impossible here; the achieved bounds (measured over 0.8 s): drawn.y
-    differs from `pamarm run` by at most the largest one-step change of drawn.y (libcosim
-    reaches it, 49 % of drawn.y's largest value at the valve's opening; ecos 1.3 %), and
-    the supply's delivered mass, drawn.y's integral, by at most the step times drawn.y's
-    total variation (both reach half of it). No other signal depends on these (the
-    regulated supply's pressure ignores the drawn flow): the physical signals agree to
-    1e-9 (test above)."""
-    archive, ours, step = motions
-    result = run_ssp(importer, archive, STOP, step, LAGGING, SSP_PARAMETER_SET)
-    flow = ours["drawn.y"].to_numpy()
-    changes = np.abs(np.diff(flow))
-    error = np.max(np.abs(result["drawn.y"] - flow[1:]))
-    assert 1e-6 * np.max(changes) < error <= np.max(changes) * (1 + 1e-9)   # lags, bounded
-    delivered = np.abs(result["supply.m_delivered"] - ours["supply.m_delivered"].to_numpy()[1:])
-    assert np.max(delivered) <= step * np.sum(changes) * (1 + 1e-9)
+def test_importers_run_the_pressure_pids_as_pamarm_runs_jacobi(playback, importer):
+    """The discrete pressure PIDs as a Co-Simulation FMU (one update per doStep) between the
+    chambers and the valves: to 1e-9 of each signal's largest magnitude, the PID commands too
+    where the importer reports them as transferred (libcosim)."""
+    archive, ours, step = playback
+    names = PLAYBACK_SIGNALS + (["pid.u[1]", "pid.u[3]"] if importer == "libcosimpy" else [])
+    result = run_ssp(importer, archive, PLAYBACK_STOP, step, names, SSP_PARAMETER_SET)
+    assert np.ptp(ours["pid.u[1]"]) > 0.01 and np.ptp(ours["chamber1.p"]) > 1e3   # it acts
+    errors = _relative_errors(result, ours, names)
+    assert max(errors.values()) <= 1e-9, errors
 
 
 @pytest.fixture(scope="module")
@@ -237,26 +332,24 @@ def test_reach_target_exports_its_playback_and_pressure_loop(reach):
     assert (reach / "reach_target_optimal.csv").is_file()
 
 
-REACH_SIGNALS = ["chamber1.p", "arm.q[1]", "arm.tip_position[1]"]
+REACH_SIGNALS = ["chamber1.p", "valve1.spool_position", "arm.q[1]", "arm.tip_position[1]"]
 
 
 @pytest.mark.slow
-def test_reach_target_in_ecos_differs_from_pamarm_jacobi_by_the_loop_lag(reach):
-    """The pressure loop is a stateless law from the FMUs' outputs to the valves' commands:
-    in ecos it acts on values of another point of the step than in `pamarm run` Jacobi (see
-    the flow-sum test above), so the exported reach_target is not `pamarm run` Jacobi to
-    1e-9. Measured over 0.5 s and asserted: the chamber pressure within 1e-3, the PAM length
-    and the tip within 5 % of their largest magnitude (0.02 %, 1.7 %, 1.7 %)."""
+@pytest.mark.parametrize("importer", IMPORTERS)
+def test_reach_target_in_the_importers_equals_pamarm_jacobi(reach, importer):
+    """The pressure loop is a stateless law from the FMUs' outputs to the valves' commands, a
+    feedthrough FMU between them: the importers and `pamarm run` Jacobi compute its command
+    at t + h from the measurements of t alike, so the exported reach_target is `pamarm run`
+    Jacobi to 1e-9 over 0.5 s (the loop's commands too, as libcosim reports them)."""
     scenario = load_scenario(SCENARIOS / "reach_target.toml").override({
         "blocks.setpoints.file": str(reach / "reach_target_optimal.csv"), "master.stop_time": 0.5,
-        "master.algorithm": "jacobi", "master.output_interval": "1ms",
-        "outputs.signals": ["setpoints.*", "chamber*.p_gauge", "chamber*.p", "arm.*"]})
-    archive = export_ssp(scenario, fmu_paths(scenario), reach / "jacobi.ssp", warn=lambda m: None)
-    ours = run_scenario(scenario, reach / "run", plots=False, echo=lambda line: None)[0][1].frame
-    result = run_ssp("ecospy", archive, 0.5, scenario.master["step"], REACH_SIGNALS, SSP_PARAMETER_SET)
-    relative = {}
-    for name in REACH_SIGNALS:
-        reference = ours[name].to_numpy()[1:]
-        relative[name] = np.max(np.abs(result[name] - reference)) / np.max(np.abs(reference))
-    assert 1e-9 < relative["chamber1.p"] <= 1e-3, relative
-    assert relative["arm.q[1]"] <= 0.05 and relative["arm.tip_position[1]"] <= 0.05, relative
+        "master.algorithm": "jacobi", "master.output_interval": "1ms", "outputs.signals": ["*"]})
+    archive = export_ssp(scenario, fmu_paths(scenario), reach / f"jacobi-{importer}.ssp",
+                         warn=lambda m: None)
+    ours = run_scenario(scenario, reach / f"run-{importer}", plots=False, echo=lambda line: None)[0][1].frame
+    names = REACH_SIGNALS + (["loop.u[1]"] if importer == "libcosimpy" else [])
+    result = run_ssp(importer, archive, 0.5, scenario.master["step"], names, SSP_PARAMETER_SET)
+    assert np.abs(ours["valve1.spool_position"]).max() > 0.05   # the loop drives the valves
+    errors = _relative_errors(result, ours, names)
+    assert max(errors.values()) <= 1e-9, errors

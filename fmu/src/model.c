@@ -194,6 +194,12 @@ Instance *model_instantiate(const char *instance_name, Interface interface, cons
     }
     memcpy(inst->name_copy, instance_name ? instance_name : "", name_length);
     inst->instance_name = inst->name_copy;
+    if (info->sample > 0.0 && interface == INTERFACE_ME) {
+        model_error(inst, "%s: a discrete-time model (sample time %g s) has no Model Exchange "
+                    "interface: instantiate it for Co-Simulation", inst->instance_name, info->sample);
+        model_free(inst);
+        return NULL;
+    }
     inst->xdot = inst->x + info->nx;
     inst->u = inst->xdot + info->nx;
     inst->y = inst->u + info->nu;
@@ -483,6 +489,19 @@ Status model_do_step(Instance *inst, double t, double h)
                            inst->instance_name, t + h, inst->stop_time);
     Status status = update_parts(inst, STALE_CHECKS);
     if (status) return status;
+    const double sample = inst->info->sample;
+    if (sample > 0.0) {
+        if (fabs(h - sample) > SAMPLE_TOLERANCE * sample)
+            return model_error(inst, "%s: communication step size %g s differs from the sample "
+                               "time %g s of this discrete-time model (one update per step)",
+                               inst->instance_name, h, sample);
+        status = update_parts(inst, STALE_DERIVATIVES);   /* x' holds the update x_next */
+        if (status) return status;
+        memcpy(inst->x, inst->xdot, sizeof(double) * (size_t)inst->info->nx);
+        inst->time = t + h;
+        inst->dirty = STALE_ALL;
+        return update_parts(inst, STALE_CHECKS | STALE_OUTPUTS);
+    }
     if (solver_integrate(inst->solver, inst->time, t + h, inst->tolerance, inst->x, inst->u,
                          inst->du))
         return STATUS_ERROR;

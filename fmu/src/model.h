@@ -45,6 +45,10 @@ typedef struct {
     ModelFunction res;            /* (x, u, p, a) -> r (m), r = 0 at the a of ode     */
     ModelFunction rjac;           /* (x, u, p, a) -> [dr/dx dr/da] (m x (nx + m))     */
     int sz_arg, sz_res, sz_iw, sz_w;  /* work sizes covering every function above */
+    /* > 0: a discrete-time model sampled every `sample` seconds (a controller updated once
+     * per communication step): ode is then the update x_next = f(x, u, p), which doStep
+     * applies once to a step of exactly that length; Co-Simulation only. 0: continuous. */
+    double sample;
 } ModelInfo;
 
 extern const ModelInfo pamarm_model_info;
@@ -77,6 +81,10 @@ typedef void (*LogFunction)(Instance *inst, Status status, const char *category,
 /* The smallest communication step size doStep takes (s): a step of h <= 0 or h below it is an
  * Error (the solver's internal steps could not resolve it against the time's rounding). */
 #define MIN_COMMUNICATION_STEP 1e-14
+
+/* Relative deviation of a communication step from a discrete-time model's sample time that
+ * doStep accepts (the importers' steps are the master step, rounded). */
+#define SAMPLE_TOLERANCE 1e-9
 
 /* The state that getFMUState/setFMUState save and restore (also the serialized form). */
 typedef struct {
@@ -153,7 +161,9 @@ Status model_adjoint_derivative(Instance *inst, const unsigned *unknowns, size_t
 /* ME time; integrators may probe past the stop time, so only doStep enforces it. */
 Status model_set_time(Instance *inst, double time);
 
-/* Co-simulation: integrate from the current time to t + h with the embedded solver. */
+/* Co-simulation: integrate from the current time to t + h with the embedded solver; a
+ * discrete-time model (ModelInfo.sample > 0) instead takes its update once, for h equal to
+ * its sample time within SAMPLE_TOLERANCE (relative), and refuses other step sizes. */
 Status model_do_step(Instance *inst, double t, double h);
 
 /* FMU state: allocate, copy in/out, free, serialize. */

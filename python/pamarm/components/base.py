@@ -91,6 +91,11 @@ class Component:
     tolerance: float = 1e-6
     """Default relative tolerance of the FMU's co-simulation solver (solver_tolerance's start
     value and the DefaultExperiment tolerance)."""
+    sample: float = 0.0
+    """0 for a continuous model (x' = derivatives). > 0: a discrete-time model (a controller
+    advanced once per communication step) sampled every `sample` seconds: `derivatives` is
+    then its update x_next = f(x, u, p), the states are discrete, and the FMU is
+    Co-Simulation only, taking one update per doStep of exactly that length."""
     states_are_outputs: bool = False
     """Whether the FMU declares the states as outputs too (causality output instead of local),
     so that importers let a system connect them: the arm's PAM length rates qd[k] drive the
@@ -115,6 +120,11 @@ class Component:
         for message, function in self.checks:
             if function.n_in() != 3 or function.numel_out(0) != 1:
                 raise InputError(f"{self.name}.checks", message, "a scalar Function (x, u, p)")
+        if not (math.isfinite(self.sample) and self.sample >= 0.0):
+            raise InputError(f"{self.name}.sample", self.sample, "a sample time >= 0 s (0: continuous)")
+        if self.sample > 0.0 and self.residual is not None:
+            raise InputError(f"{self.name}.residual", self.residual.name(),
+                             "no residual in a discrete-time model (sample > 0)")
         if not 0.0 < self.tolerance < 1.0:
             raise InputError(f"{self.name}.tolerance", self.tolerance, "a number in (0, 1)")
         if self.residual is not None:

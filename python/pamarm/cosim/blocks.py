@@ -163,9 +163,12 @@ class Sum(Element):
 class Pid(Element):
     """PID controller, parallel form u = kp e + ki int(e) + kd de/dt, e = setpoint - measurement.
 
-    The derivative acts on a first-order filter with time constant `filter_time`; the output
-    is clamped to [output_min, output_max] and the integrator stops while clamped (anti-windup).
-    The integral advances in step() with the error held over the step.
+    The derivative acts on a first-order filter with time constant `filter_time`, which
+    starts on the first error it sees (no derivative kick at the start); the output is
+    clamped to [output_min, output_max] and the integrator stops while clamped (anti-windup).
+    The integral advances in step() with the error held over the step. The output is a pure
+    function of the state (integral, filtered error, started) and the inputs, so that the
+    block's FMU (pamarm.scenarios.block_fmus) computes the same numbers.
     """
 
     def __init__(self, name: str, kp: float, ki: float = 0.0, kd: float = 0.0, filter_time: float = 0.01,
@@ -179,31 +182,29 @@ class Pid(Element):
             raise InputError(f"{name}.filter_time", filter_time, "a positive number")
         self.kp, self.ki, self.kd, self.filter_time = float(kp), float(ki), float(kd), float(filter_time)
         self.output_min, self.output_max, self.bias = float(output_min), float(output_max), float(bias)
-        self.state = np.zeros(2)
-        self._started = False
+        self.state = np.zeros(3)
+        """integral of the error, filtered error, 1 once the filter has started"""
 
     def initialize(self, start_time, stop_time):
         self.state[:] = 0.0
-        self._started = False
 
     def _command(self):
         error = self.u[0] - self.u[1]
-        derivative = (error - self.state[1]) / self.filter_time
+        filtered = self.state[1] if self.state[2] else error
+        derivative = (error - filtered) / self.filter_time
         raw = self.bias + self.kp * error + self.ki * self.state[0] + self.kd * derivative
-        return raw, min(max(raw, self.output_min), self.output_max)
+        return raw, min(max(raw, self.output_min), self.output_max), filtered
 
     def step(self, time, step_size):
         error = self.u[0] - self.u[1]
-        raw, clamped = self._command()
+        raw, clamped, filtered = self._command()
         if raw == clamped or (raw > clamped) != (error > 0):
             self.state[0] += step_size * error
         alpha = step_size / (self.filter_time + step_size)
-        self.state[1] += alpha * (error - self.state[1])
+        self.state[1] = filtered + alpha * (error - filtered)
+        self.state[2] = 1.0
 
     def update_outputs(self, time):
-        if not self._started:
-            self.state[1] = self.u[0] - self.u[1]
-            self._started = True
         self.y[0] = self._command()[1]
 
     def save_state(self):

@@ -1,6 +1,6 @@
 /* The co-simulation master's stepping loop, compiled: one Jacobi or Gauss-Seidel sweep per
- * communication step, the feedthrough re-evaluation after it, and the recording of output
- * points, over units described by pamarm/cosim/loop.py.
+ * communication step, the feedthrough re-evaluation after a Gauss-Seidel sweep, and the
+ * recording of output points, over units described by pamarm/cosim/loop.py.
  *
  * Co-Simulation FMUs (FMI 2 and 3) are called through the function pointers of the library
  * fmpy loaded; constants, time tables, sums and CasADi functions (their generated code) run
@@ -102,7 +102,6 @@ typedef struct {
     double start_time;
     double step_size;
     double *signals;
-    int *fresh;
     PythonCall python;
     /* recording */
     int n_selected;
@@ -257,19 +256,16 @@ static bool active(const Loop *loop, const Unit *unit, long n) {
     return !loop->multirate || n % unit->step_multiple == 0;
 }
 
-/* One sweep of step n, inputs gathered from `source` (the signal vector, or a copy of it).
- * fresh (may be NULL): units whose inputs the feedthrough pass already pushed. */
+/* One sweep of step n, inputs gathered from `source` (the signal vector, or a copy of it). */
 __attribute__((visibility("default")))
-int loop_pass(Loop *loop, long n, const double *source, int *fresh) {
+int loop_pass(Loop *loop, long n, const double *source) {
     double h = loop->step_size;
     double t = loop->start_time + n * h, t_next = loop->start_time + (n + 1) * h;
     for (int r = 0; r < loop->n_order; r++) {
         int i = loop->order[r];
         Unit *unit = &loop->units[i];
         if (active(loop, unit, n)) {
-            if (fresh && fresh[i]) {
-                fresh[i] = 0;
-            } else if (unit->n_connected) {
+            if (unit->n_connected) {
                 gather(unit, source);
                 if (push(loop, i, t)) return 1;
             }
@@ -286,10 +282,9 @@ int loop_pass(Loop *loop, long n, const double *source, int *fresh) {
     return 0;
 }
 
-/* Re-evaluate the units with feedthrough so the signals agree at the end of step n;
- * with mark (Jacobi), their pushed inputs count for the next sweep. */
+/* Re-evaluate the units with feedthrough so the signals agree at the end of step n. */
 __attribute__((visibility("default")))
-int loop_propagate(Loop *loop, long n, int mark) {
+int loop_propagate(Loop *loop, long n) {
     double t_next = loop->start_time + (n + 1) * loop->step_size;
     for (int r = 0; r < loop->n_feedthrough; r++) {
         int i = loop->feedthrough_order[r];
@@ -300,7 +295,6 @@ int loop_propagate(Loop *loop, long n, int mark) {
             if (push(loop, i, t_next)) return 1;
         }
         if (update(loop, i, t_next)) return 1;
-        if (mark) loop->fresh[i] = 1;
     }
     return 0;
 }
@@ -313,14 +307,14 @@ static void record(Loop *loop, double time) {
     loop->count++;
 }
 
-/* Steps first .. last - 1 (of n_steps in all): sweep, feedthrough, output points.
+/* Steps first .. last - 1 (of n_steps in all): sweep, feedthrough (Gauss-Seidel), output points.
  * Returns 0, or 1 with loop->failure set and *done the steps completed. */
 __attribute__((visibility("default")))
 int loop_run(Loop *loop, long first, long last, long *done) {
     for (long n = first; n < last; n++) {
         *done = n;
-        if (loop_pass(loop, n, loop->signals, loop->fresh)) return 1;
-        if (loop->n_feedthrough && loop_propagate(loop, n, loop->jacobi)) return 1;
+        if (loop_pass(loop, n, loop->signals)) return 1;
+        if (!loop->jacobi && loop->n_feedthrough && loop_propagate(loop, n)) return 1;
         if ((n + 1) % loop->every == 0 || n + 1 == loop->n_steps)
             record(loop, loop->start_time + (n + 1) * loop->step_size);
     }
@@ -358,7 +352,7 @@ static const struct {
     FIELD(Loop, n_units), FIELD(Loop, units), FIELD(Loop, n_order), FIELD(Loop, order),
     FIELD(Loop, n_feedthrough), FIELD(Loop, feedthrough_order), FIELD(Loop, jacobi),
     FIELD(Loop, multirate), FIELD(Loop, start_time), FIELD(Loop, step_size), FIELD(Loop, signals),
-    FIELD(Loop, fresh), FIELD(Loop, python), FIELD(Loop, n_selected), FIELD(Loop, selected),
+    FIELD(Loop, python), FIELD(Loop, n_selected), FIELD(Loop, selected),
     FIELD(Loop, rows), FIELD(Loop, capacity), FIELD(Loop, count), FIELD(Loop, every),
     FIELD(Loop, n_steps), FIELD(Loop, failure),
 };

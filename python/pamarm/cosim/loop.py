@@ -56,7 +56,7 @@ class _Loop(ctypes.Structure):
     _fields_ = [("n_units", ctypes.c_int), ("units", ctypes.POINTER(_Unit)), ("n_order", ctypes.c_int),
                 ("order", _int_p), ("n_feedthrough", ctypes.c_int), ("feedthrough_order", _int_p),
                 ("jacobi", ctypes.c_int), ("multirate", ctypes.c_int), ("start_time", ctypes.c_double),
-                ("step_size", ctypes.c_double), ("signals", _double_p), ("fresh", _int_p), ("python", PYTHON_CALL),
+                ("step_size", ctypes.c_double), ("signals", _double_p), ("python", PYTHON_CALL),
                 ("n_selected", ctypes.c_int), ("selected", _long_p), ("rows", _double_p),
                 ("capacity", ctypes.c_long), ("count", ctypes.c_long), ("every", ctypes.c_long),
                 ("n_steps", ctypes.c_long), ("failure", _Failure)]
@@ -68,8 +68,8 @@ def _library():
     library = ctypes.CDLL(str(shared_library("pamarm_loop", source, "cosim",
                                              ("-O2", "-std=gnu11", "-Wall", "-Wextra", "-Werror"))))
     loop_p = ctypes.POINTER(_Loop)
-    library.loop_pass.argtypes = [loop_p, ctypes.c_long, _double_p, _int_p]
-    library.loop_propagate.argtypes = [loop_p, ctypes.c_long, ctypes.c_int]
+    library.loop_pass.argtypes = [loop_p, ctypes.c_long, _double_p]
+    library.loop_propagate.argtypes = [loop_p, ctypes.c_long]
     library.loop_run.argtypes = [loop_p, ctypes.c_long, ctypes.c_long, _long_p]
     for function in (library.loop_pass, library.loop_propagate, library.loop_run):
         function.restype = ctypes.c_int
@@ -110,7 +110,6 @@ class CompiledLoop:
         self._units = units
         self._order = np.asarray(order, dtype=np.intc)
         self._feedthrough = np.asarray(wiring.feedthrough_order, dtype=np.intc)
-        self._fresh = np.zeros(len(self.elements), dtype=np.intc)
         self._selected = np.asarray(recorder.selection, dtype=np.int_)
         self._signals = wiring.signals
         self._callback = PYTHON_CALL(self._python_call)
@@ -122,7 +121,7 @@ class CompiledLoop:
                      feedthrough_order=_pointer(self._feedthrough, ctypes.c_int), jacobi=int(jacobi),
                      multirate=int(any(e.step_multiple > 1 for e in self.elements)),
                      start_time=start_time, step_size=step_size,
-                     signals=_pointer(self._signals, ctypes.c_double), fresh=_pointer(self._fresh, ctypes.c_int),
+                     signals=_pointer(self._signals, ctypes.c_double),
                      python=self._callback, n_selected=len(self._selected),
                      selected=_pointer(self._selected, ctypes.c_long), every=every, n_steps=n_steps)
         self._loop = loop
@@ -223,7 +222,7 @@ class CompiledLoop:
                             self._loop.step_size * element.step_multiple)
 
     def run(self, first: int, last: int) -> None:
-        """Steps first .. last - 1: sweep, feedthrough pass, output rows into the recorder."""
+        """Steps first .. last - 1: sweep, feedthrough pass (Gauss-Seidel), output rows into the recorder."""
         recorder = self.recorder
         recorder.reserve(last - first + 1)
         loop = self._loop
@@ -238,11 +237,11 @@ class CompiledLoop:
             self._raise_failure()
 
     def sweep(self, n: int, source: np.ndarray) -> None:
-        """One sweep of step n reading the inputs from `source` (no feedthrough marks)."""
-        if self._library.loop_pass(ctypes.byref(self._loop), n, _pointer(source, ctypes.c_double), None):
+        """One sweep of step n reading the inputs from `source`."""
+        if self._library.loop_pass(ctypes.byref(self._loop), n, _pointer(source, ctypes.c_double)):
             self._raise_failure()
 
     def propagate(self, n: int) -> None:
-        """The feedthrough pass after step n, without marking inputs as pushed."""
-        if self._library.loop_propagate(ctypes.byref(self._loop), n, 0):
+        """The feedthrough pass after step n."""
+        if self._library.loop_propagate(ctypes.byref(self._loop), n):
             self._raise_failure()

@@ -2,14 +2,19 @@
 
 Per communication step t -> t + h:
 - Jacobi: every unit reads the signals of time t, all step in parallel (in principle), then
-  all publish their outputs at t + h.
+  all publish their outputs at t + h, computed after their step with the inputs still those
+  of t: what an FMU importer's fixed-step master does (libcosim, ecos: set inputs, doStep,
+  get outputs), so an exported SSP runs as this master runs it. A unit with direct
+  feedthrough (a sum, a controller, a valve's flows) thus publishes at t + h the law of its
+  inputs at t: one step of delay per feedthrough unit on a path.
 - Gauss-Seidel: units step one after another in `order`; each reads the newest signals, so
-  a unit later in the order sees its predecessors at t + h.
+  a unit later in the order sees its predecessors at t + h. After the sweep, units with
+  direct feedthrough are re-evaluated in dependency order so the signals are consistent at
+  the communication point.
 - iterate=True: the step is repeated from saved FMU states, each further pass holding the
   inputs at the mean of the signals at t and at t + h of the previous pass (a trapezoidal,
-  implicit coupling), until the coupled signals change less than atol + rtol |y|.
-After each step, units with direct feedthrough are re-evaluated in dependency order so the
-signals are consistent at the communication point. A unit with step_multiple k exchanges
+  implicit coupling), until the coupled signals change less than atol + rtol |y|; each pass
+  ends with the feedthrough re-evaluation (Jacobi too). A unit with step_multiple k exchanges
 data and steps every k communication steps (step k h); its outputs are held in between.
 The steps themselves run in C (pamarm.cosim.loop): FMUs are called without Python in between.
 """

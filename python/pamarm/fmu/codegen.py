@@ -199,7 +199,8 @@ const ModelInfo pamarm_model_info = {{
     {_c_double(component.tolerance)},
     pamarm_ode, pamarm_out, pamarm_fwd, pamarm_chk, pamarm_jac,
     {", ".join(n if n in functions else "NULL" for n in OPTIONAL_FUNCTIONS)},
-    {sizes[0]}, {sizes[1]}, {sizes[2]}, {sizes[3]}
+    {sizes[0]}, {sizes[1]}, {sizes[2]}, {sizes[3]},
+    {_c_double(component.sample)}
 }};
 """)
     (directory / "model_data.c").write_text("".join(data))

@@ -78,10 +78,12 @@ def _unit_definitions(component: Component, layout) -> str:
     return "\n".join(lines)
 
 
-def _variable_attributes(role: str, variable: Variable, state_ref, states_are_outputs: bool):
+def _variable_attributes(role: str, variable: Variable, state_ref, states_are_outputs: bool,
+                         discrete: bool = False):
     """(causality, variability, initial, type attributes) of one variable; the states have
     causality output when the component says so (Component.states_are_outputs: FMI 2 and 3
-    allow a continuous state to be an output), else local."""
+    allow a continuous state to be an output), else local; a discrete-time model's states
+    (Component.sample > 0) are discrete."""
     real = {"unit": variable.unit if variable.unit != "1" else None,
             "displayUnit": variable.display_unit}
     if role in ("state", "input", "parameter", "tolerance"):
@@ -89,12 +91,13 @@ def _variable_attributes(role: str, variable: Variable, state_ref, states_are_ou
     if role in ("input", "parameter", "tolerance"):
         real["min"] = None if variable.min is None else _number(variable.min)
         real["max"] = None if variable.max is None else _number(variable.max)
-    if role == "state":
+    if role == "state" and not discrete:
         real["nominal"] = _number(nominal(variable))
     if role == "derivative":
         real["derivative"] = state_ref
     causality, variability, initial = {
-        "state": ("output" if states_are_outputs else "local", "continuous", "exact"),
+        "state": ("output" if states_are_outputs else "local",
+                  "discrete" if discrete else "continuous", "exact"),
         "derivative": ("local", "continuous", "calculated"),
         "input": ("input", "continuous", None),
         "output": ("output", "continuous", "calculated"),
@@ -108,9 +111,18 @@ def model_description(component: Component, fmi_version: int, model_identifier: 
                       token: str, source_files: list, dependencies: list) -> str:
     """The modelDescription.xml text of the component for FMI 2.0 or 3.0; the solver_tolerance
     start and the DefaultExperiment tolerance are component.tolerance, as in the binary
-    (pamarm.fmu.codegen.write_model_sources)."""
-    layout = variable_layout(component)
-    start, stop, step = component.default_experiment
+    (pamarm.fmu.codegen.write_model_sources). A discrete-time model (Component.sample > 0) is
+    Co-Simulation only, at a fixed communication step (its sample, the DefaultExperiment's
+    stepSize), with discrete states and no derivatives."""
+    discrete = component.sample > 0.0
+    layout = [entry for entry in variable_layout(component)
+              if not (discrete and entry[1] == "derivative")]
+    if discrete:
+        start, stop, _ = component.default_experiment
+        component_experiment = (start, stop, component.sample)
+    else:
+        component_experiment = component.default_experiment
+    start, stop, step = component_experiment
     stamp = datetime.datetime(2025, 1, 1, tzinfo=datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     head = _attributes(
         fmiVersion="2.0" if fmi_version == 2 else "3.0", modelName=component.name,
@@ -125,17 +137,20 @@ def model_description(component: Component, fmi_version: int, model_identifier: 
         capabilities = dict(canGetAndSetFMUstate="true", canSerializeFMUstate="true",
                             providesDirectionalDerivative="true")
         files = "".join(f"\n      <File{_attributes(name=f)}/>" for f in source_files)
-        lines.append(f"  <ModelExchange{_attributes(modelIdentifier=model_identifier, completedIntegratorStepNotNeeded='true', **capabilities)}>")
-        lines.append(f"    <SourceFiles>{files}\n    </SourceFiles>\n  </ModelExchange>")
+        if not discrete:
+            lines.append(f"  <ModelExchange{_attributes(modelIdentifier=model_identifier, completedIntegratorStepNotNeeded='true', **capabilities)}>")
+            lines.append(f"    <SourceFiles>{files}\n    </SourceFiles>\n  </ModelExchange>")
         # canInterpolateInputs: fmi2SetRealInputDerivatives of order 1 (fmu/src/model.c)
-        lines.append(f"  <CoSimulation{_attributes(modelIdentifier=model_identifier, canHandleVariableCommunicationStepSize='true', canInterpolateInputs='true', **capabilities)}>")
+        variable_step = "false" if discrete else "true"
+        lines.append(f"  <CoSimulation{_attributes(modelIdentifier=model_identifier, canHandleVariableCommunicationStepSize=variable_step, canInterpolateInputs=variable_step, **capabilities)}>")
         lines.append(f"    <SourceFiles>{files}\n    </SourceFiles>\n  </CoSimulation>")
     else:
         capabilities = dict(canGetAndSetFMUState="true", canSerializeFMUState="true",
                             providesDirectionalDerivatives="true",
                             providesAdjointDerivatives="true")
-        lines.append(f"  <ModelExchange{_attributes(modelIdentifier=model_identifier, needsCompletedIntegratorStep='false', **capabilities)}/>")
-        lines.append(f"  <CoSimulation{_attributes(modelIdentifier=model_identifier, canHandleVariableCommunicationStepSize='true', **capabilities)}/>")
+        if not discrete:
+            lines.append(f"  <ModelExchange{_attributes(modelIdentifier=model_identifier, needsCompletedIntegratorStep='false', **capabilities)}/>")
+        lines.append(f"  <CoSimulation{_attributes(modelIdentifier=model_identifier, canHandleVariableCommunicationStepSize='false' if discrete else 'true', fixedInternalStepSize=_number(component.sample) if discrete else None, **capabilities)}/>")
     lines.append(_unit_definitions(component, layout))
     lines.append('  <LogCategories>\n    <Category name="logStatusError" description="errors"/>\n'
                  '    <Category name="logAll" description="every FMI call"/>\n  </LogCategories>')
@@ -157,7 +172,7 @@ def model_description(component: Component, fmi_version: int, model_identifier: 
             state_vr = state_refs[vr - 1 - component.n_x]
             state_ref = index_of[state_vr] if fmi_version == 2 else state_vr
         causality, variability, initial, real = _variable_attributes(
-            role, variable, state_ref, component.states_are_outputs)
+            role, variable, state_ref, component.states_are_outputs, discrete)
         common = _attributes(name=variable.name, valueReference=vr, description=variable.description,
                              causality=causality, variability=variability, initial=initial)
         if fmi_version == 2:
@@ -178,7 +193,8 @@ def _model_structure(component, layout, fmi_version, index_of, dependencies) -> 
     states = [vr for vr, role, _ in layout if role == "state"]
     derivatives = [vr for vr, role, _ in layout if role == "derivative"]
     computed = [vr for vr, role, _ in layout if role == "output"]
-    unknown_deps = dict(zip(derivatives + computed, dependencies))
+    # dependencies has a row per x' then per y; a discrete-time model declares no x'
+    unknown_deps = dict(zip(derivatives + computed, dependencies[component.n_x - len(derivatives):]))
     state_outputs = states if component.states_are_outputs else []
     unknown_deps.update({vr: [knowns.index(vr)] for vr in state_outputs})
     outputs = state_outputs + computed

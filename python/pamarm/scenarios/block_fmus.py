@@ -10,15 +10,24 @@ the block declares), which pamarm.fmu.build_component_fmu compiles like any comp
   Python block does, although the clock may read 0.1 - 1e-17.
 - sum, state_feedback and the compiled FunctionBlock laws (pressure_loop): stateless laws
   of their inputs, y = f(u).
+- pid and pressure_pid (pamarm.controllers.PressurePid in a ControllerBlock): discrete-time
+  laws advanced once per master step, x_next = f(x, u), y = g(x, u), exactly what the
+  Python block computes in step() and update_outputs(): a Co-Simulation-only FMU that takes
+  one update per doStep of its sample time, the master step (Component.sample; other step
+  sizes are an error status).
 Constants need no FMU: export_ssp binds their values to the inputs they drive.
-Blocks stepped by Python code (pid, pressure_pid, tip_cascade, mpc) have no FMU form: export_ssp
-refuses them naming the block and why.
+A block whose law is not written here (NO_FMU_FORM: tip_cascade, mpc) is refused by
+export_ssp naming the block and why.
 """
+
+import math
 
 import casadi as ca
 
 from ..components.base import Component, Variable
-from ..cosim.blocks import FunctionBlock, Ramp, StateFeedback, Step, Sum, Table
+from ..controllers.block import ControllerBlock
+from ..controllers.discrete import PressurePid
+from ..cosim.blocks import FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
 from ..errors import InputError
 from ..fmu.model_description import BASE_UNITS
 
@@ -27,25 +36,25 @@ TIME_RESOLUTION = 1e-9
 far above the clock's rounding (1e-12 s after 1e7 steps of 1 ms), far below any step."""
 
 NO_FMU_FORM = {
-    "pid": "a PID advanced once per master step by Python code (a discrete integrator and "
-           "derivative filter), which has no continuous-time FMU form here",
-    "pressure_pid": "per-PAM PIDs advanced once per master step by Python code "
-                    "(pamarm.controllers.PressurePid), which have no FMU form here",
-    "tip_cascade": "a Python controller (pamarm.controllers.TrackingCascade) advanced once "
-                   "per master step, which has no FMU form here",
+    "tip_cascade": "a Python controller (pamarm.controllers.TrackingCascade: the plan's "
+                   "interpolation, the tip LQR with its conditional integral and the flow "
+                   "inversion) whose discrete law is not written as CasADi Functions here",
     "mpc": "a nonlinear MPC (pamarm.controllers.RtiMpc) that solves a QP by Python code at "
            "every sample, which has no FMU form here",
 }
 """Why the blocks of each scenario type that cannot be exported have no FMU, by type."""
 
 
-def block_component(block, input_units, output_units, start_time: float) -> Component:
+def block_component(block, input_units, output_units, start_time: float,
+                    sample: float | None = None) -> Component:
     """The Component of one block (pamarm.cosim.blocks or pamarm.controllers): its law as
     outputs_fn(x, u, p), inputs and outputs named as the block's ports with the given units
-    (the block's own, or those of what it is connected to where it declares none).
+    (the block's own, or those of what it is connected to where it declares none). A
+    discrete-time block (Pid, a ControllerBlock of PressurePid) is sampled every `sample`
+    seconds (the master step; a ControllerBlock's own dt when not given).
 
     Raises InputError naming the block when it has no FMU form (a class other than those of
-    the module docstring, such as Pid) or a unit an FMU cannot declare.
+    the module docstring, such as a TrackingCascade) or a unit an FMU cannot declare.
     """
     kind = type(block).__name__
     for port, unit in zip(block.inputs + block.outputs, list(input_units) + list(output_units)):
@@ -58,20 +67,81 @@ def block_component(block, input_units, output_units, start_time: float) -> Comp
                for name, unit in zip(block.outputs, output_units)]
     u = ca.MX.sym("u", len(inputs))
     p = ca.MX.sym("p", 0)
+    period = 0.0
     if isinstance(block, (Step, Ramp, Table)):
         states = [Variable("t", "1", "simulation time (s), integrated as t' = 1: the law's "
                            "Functions see no time variable", float(start_time))]
         x = ca.MX.sym("x", 1)
         y, derivative = _time_law(block, x[0]), ca.MX(1.0)
+    elif _discrete(block):
+        period = float(sample if sample is not None else block.controller.dt)
+        states, update, output = _discrete_law(block, period, input_units)
+        x = ca.MX.sym("x", len(states))
+        derivative, y = update(x, u), output(x, u)
     else:
         states, x, derivative = [], ca.MX.sym("x", 0), ca.MX(0, 1)
         y = _input_law(block, u)
     return Component(
         name=f"block_{block.name}", description=f"{kind} block {block.name} of a pamarm scenario",
         parameters=[], inputs=inputs, outputs=outputs, states=states,
-        derivatives=ca.Function(f"block_{block.name}_derivatives", [x, u, p], [derivative]),
+        derivatives=ca.Function(f"block_{block.name}_derivatives", [x, u, p], [ca.vec(derivative)]),
         outputs_fn=ca.Function(f"block_{block.name}_outputs", [x, u, p], [ca.vec(y)]),
-        documentation=(block.__class__.__doc__ or "").strip())
+        documentation=(block.__class__.__doc__ or "").strip(), sample=period)
+
+
+def _discrete(block) -> bool:
+    """Whether the block is a discrete-time law this module writes (Pid, PressurePid)."""
+    return isinstance(block, Pid) or (isinstance(block, ControllerBlock)
+                                      and isinstance(block.controller, PressurePid))
+
+
+def _discrete_law(block, h: float, input_units):
+    """(states, update(x, u) -> x_next, output(x, u) -> y) of a discrete-time block sampled
+    every h seconds, as its Python step() and update_outputs() compute them."""
+    if isinstance(block, Pid):
+        states = [Variable("integral", "1", "integral of the error (error unit times s)", 0.0),
+                  Variable("filtered_error", input_units[0], "the derivative filter's error", 0.0),
+                  Variable("started", "1", "1 once the derivative filter has started", 0.0)]
+
+        def law(x, u):
+            error = u[0] - u[1]
+            filtered = ca.if_else(x[2] != 0, x[1], error)
+            raw = block.bias + block.kp * error + block.ki * x[0] \
+                + block.kd * ((error - filtered) / block.filter_time)
+            clamped = _clamp(raw, block.output_min, block.output_max)
+            integrate = ca.logic_or(raw == clamped, (raw > clamped) != (error > 0))
+            alpha = h / (block.filter_time + h)
+            x_next = ca.vertcat(ca.if_else(integrate, x[0] + h * error, x[0]),
+                                filtered + alpha * (error - filtered), 1.0)
+            return x_next, clamped
+    else:
+        pid, n = block.controller, block.controller.n
+        states = ([Variable(f"integral[{k + 1}]", "1", f"integral term of loop {k + 1}", 0.0)
+                   for k in range(n)]
+                  + [Variable(f"filtered_error[{k + 1}]", "Pa", f"derivative filter of loop {k + 1}", 0.0)
+                     for k in range(n)]
+                  + [Variable("started", "1", "1 once the derivative filters have started", 0.0)])
+        kp, ki, kd, tracking = (ca.DM(v) for v in (pid.kp, pid.ki, pid.kd, pid.tracking_time))
+
+        def law(x, u):
+            error = u[n:] - u[:n]            # reference - measurement
+            filtered = ca.if_else(x[2 * n] != 0, x[n:2 * n], error)
+            alpha = pid.dt / (pid.filter_time + pid.dt)
+            raw = kp * error + x[:n] + kd * (alpha * (error - filtered) / pid.dt)
+            saturated = _clamp(raw, -pid.limit, pid.limit)
+            x_next = ca.vertcat(x[:n] + pid.dt * (ki * error + (saturated - raw) / tracking),
+                                filtered + alpha * (error - filtered), 1.0)
+            return x_next, saturated
+    return states, lambda x, u: law(x, u)[0], lambda x, u: law(x, u)[1]
+
+
+def _clamp(value, lower: float, upper: float):
+    """value limited to [lower, upper] (an infinite bound is no limit)."""
+    if math.isfinite(upper):
+        value = ca.fmin(value, upper)
+    if math.isfinite(lower):
+        value = ca.fmax(value, lower)
+    return value
 
 
 def _time_law(block, t):
@@ -115,12 +185,13 @@ def _input_law(block, u):
         return block.function(u)
     raise InputError(f"blocks.{block.name}", type(block).__name__,
                      "a block with an FMU form (step, ramp, table, csv, playback, sum, "
-                     "state_feedback, pressure_loop)")
+                     "state_feedback, pressure_loop, pid, pressure_pid)")
 
 
-def block_fmu(block, input_units, output_units, start_time: float, fmi_version: int = 2):
+def block_fmu(block, input_units, output_units, start_time: float, fmi_version: int = 2,
+              sample: float | None = None):
     """Path of the FMU of one block (block_component), built or taken from the cache."""
     from ..fmu.build import build_component_fmu
 
-    return build_component_fmu(block_component(block, input_units, output_units, start_time),
-                               fmi_version)
+    return build_component_fmu(block_component(block, input_units, output_units, start_time,
+                                               sample), fmi_version)

@@ -101,7 +101,8 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path, warn=_warn_on_stde
         if spec.name not in constants:
             block = system.elements[spec.name]
             units_in, units_out = _block_units(scenario, system, block)
-            paths[spec.name] = block_fmu(block, units_in, units_out, scenario.master["start_time"])
+            paths[spec.name] = block_fmu(block, units_in, units_out, scenario.master["start_time"],
+                                         sample=scenario.master["step"])
     descriptions = {name: read_model_description(str(path)) for name, path in paths.items()}
     _require_outputs(scenario, descriptions)
     for message in master_settings_lost(scenario):

@@ -102,15 +102,21 @@ class Master:
             return set(range(len(names))) if self.input_derivatives else set()
         return {names.index(n) for n in self._expand("master.input_derivatives", self.input_derivatives, names)}
 
+    @classmethod
+    def ordered_names(cls, names, order) -> list:
+        """names in the Gauss-Seidel order `order` (unit names or glob patterns such as
+        'chamber*', expanded in the order of `names`; None: names as they are). A unit may
+        appear once; units not listed (e.g. the payload constant a scenario adds) go first."""
+        names = list(names)
+        if order is None:
+            return names
+        expanded = cls._expand("master.order", order, names)
+        return [n for n in names if n not in expanded] + expanded
+
     def _ordered(self, wiring):
-        """Unit indices in the Gauss-Seidel order; entries may be glob patterns ('chamber*'),
-        expanded in the order the units were added. A unit may appear once; units not listed
-        (e.g. the payload constant a scenario adds) go first."""
-        if self.order is None:
-            return list(range(len(wiring.elements)))
+        """Unit indices in the Gauss-Seidel order (ordered_names)."""
         names = [e.name for e in wiring.elements]
-        expanded = self._expand("master.order", self.order, names)
-        return [names.index(n) for n in names if n not in expanded] + [names.index(n) for n in expanded]
+        return [names.index(n) for n in self.ordered_names(names, self.order)]
 
     def run(self, stop_time: float, start_time: float = 0.0, *, output_interval: float | None = None,
             signals=None, progress: bool | None = None) -> RunResult:

@@ -12,6 +12,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -43,7 +44,9 @@ def run_ssp(importer: str, path, stop_time: float, step_size: float, outputs: li
     from its DefaultExperiment's start; outputs are "unit.variable" names. ecos takes
     step_size and applies parameter_set at init; libcosim takes the step and the parameter
     values from the SSD itself (step_size only sets how many steps make stop_time). Returns
-    {"time": ..., name: array} after every step."""
+    {"time": ..., name: array} after every step, and "seconds_per_step": the importer's
+    time per step with the reads, over the steps after the first (libcosim initializes in
+    its first)."""
     return _run_request({"importer": importer, "ssp": str(Path(path).resolve()),
                          "stop_time": stop_time, "step_size": step_size, "outputs": outputs,
                          "parameter_set": parameter_set}, timeout)
@@ -121,14 +124,18 @@ def _run_ssp_ecospy(request: dict) -> dict:
     simulation.init(parameter_set=request["parameter_set"])
     names = {name: name.replace(".", "::", 1) for name in request["outputs"]}
     times, rows = [], {name: [] for name in names}
-    for _ in range(int(round(request["stop_time"] / request["step_size"]))):
+    n = int(round(request["stop_time"] / request["step_size"]))
+    for k in range(n):
         simulation.step()
         times.append(simulation.get_time())
         for name, identifier in names.items():
             rows[name].append(simulation.get_real(identifier))
+        if k == 0:
+            start = time.perf_counter()
+    stepping = (time.perf_counter() - start) / max(1, n - 1)
     simulation.terminate()
     simulation.free()
-    return {"time": times, **rows}
+    return {"time": times, **rows, "seconds_per_step": stepping}
 
 
 def _run_ssp_libcosimpy(request: dict) -> dict:
@@ -144,13 +151,16 @@ def _run_ssp_libcosimpy(request: dict) -> dict:
         references = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
         read.append((name, index, references[variable]))
     times, rows = [], {name: [] for name in request["outputs"]}
-    for k in range(int(round(request["stop_time"] / request["step_size"]))):
+    n = int(round(request["stop_time"] / request["step_size"]))
+    for k in range(n):
         if not execution.step():
             raise PamarmError(f"libcosim step {k} failed")
         times.append((k + 1) * request["step_size"])
         for name, index, reference in read:
             rows[name].append(observer.last_real_values(index, [reference])[0])
-    return {"time": times, **rows}
+        if k == 0:
+            start = time.perf_counter()
+    return {"time": times, **rows, "seconds_per_step": (time.perf_counter() - start) / max(1, n - 1)}
 
 
 def main(argv=None) -> int:

@@ -38,7 +38,8 @@ far above the clock's rounding (1e-12 s after 1e7 steps of 1 ms), far below any 
 NO_FMU_FORM = {
     "tip_cascade": "a Python controller (pamarm.controllers.TrackingCascade: the plan's "
                    "interpolation, the tip LQR with its conditional integral and the flow "
-                   "inversion) whose discrete law is not written as CasADi Functions here",
+                   "inversion) whose discrete law has no FMU form here (not written as "
+                   "CasADi Functions)",
     "mpc": "a nonlinear MPC (pamarm.controllers.RtiMpc) that solves a QP by Python code at "
            "every sample, which has no FMU form here",
 }

@@ -14,6 +14,7 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
+from ..cosim.master import Master
 from ..errors import InputError
 from ..units import conversion, quantity
 from .block_fmus import NO_FMU_FORM, block_fmu
@@ -103,7 +104,13 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path, warn=_warn_on_stde
             units_in, units_out = _block_units(scenario, system, block)
             paths[spec.name] = block_fmu(block, units_in, units_out, scenario.master["start_time"],
                                          sample=scenario.master["step"])
-    descriptions = {name: read_model_description(str(path)) for name, path in paths.items()}
+    # the SSD lists the components in the master's order (the scenario's Gauss-Seidel order:
+    # the arm before the chambers it feeds): an importer that initializes the FMUs one after
+    # another (the fmu-manipulation-toolbox container, which cuts a loop at its first FMU)
+    # then hands the chambers the arm's PAM lengths, not zeros
+    descriptions = {name: read_model_description(str(paths[name]))
+                    for name in Master.ordered_names(system.elements, scenario.master["order"])
+                    if name in paths}
     _require_outputs(scenario, descriptions)
     for message in master_settings_lost(scenario):
         warn(message)

@@ -37,7 +37,7 @@ EXPORTED = ["valve_step", "single_section_loads", "three_section_motions", "pam_
 """Shipped scenarios whose blocks all have an FMU form and export at once (reach_target too,
 after its OCP solve: the slow tests at the end)."""
 
-REFUSED = {"reach_and_hold": "blocks.hold='tip_cascade'"}
+REFUSED = {"reach_and_hold": "blocks.hold='tip_cascade'", "mpc_track": "blocks.mpc='mpc'"}
 """Shipped scenarios with a block whose law has no FMU form, and how the refusal names it."""
 
 

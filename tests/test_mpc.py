@@ -1,8 +1,8 @@
 """The nonlinear MPC by real-time iterations (pamarm.controllers.mpc) and its scenario block:
 stage Jacobians and the condensed tip sensitivities against finite differences of the
 nonlinear prediction, the payload estimate against forward statics, the box QP against
-qpOASES, bad block options, the SSP refusal, and closed-loop tracking with a payload step in
-the full FMU co-simulation of scenarios/mpc_track.toml."""
+qpOASES, bad block options, and closed-loop tracking with a payload step in the full FMU
+co-simulation of scenarios/mpc_track.toml (its SSP refusal: tests/test_ssp_blocks.py)."""
 
 from pathlib import Path
 
@@ -170,14 +170,6 @@ def test_settings_refuse_bad_values_naming_the_field():
         MpcSettings(pressure_min=300e3, pressure_max=200e3)
     with pytest.raises(InputError, match="estimate_time"):
         MpcSettings(estimate_time=0.0)
-
-
-def test_ssp_refuses_the_mpc_block(tmp_path):
-    from pamarm.scenarios.ssp import export_ssp
-
-    with pytest.raises(InputError) as caught:
-        export_ssp(load_scenario(SCENARIO), {}, tmp_path / "mpc.ssp")
-    assert caught.value.field == "blocks.mpc" and "no FMU form" in str(caught.value)
 
 
 def test_mpc_tracks_the_circle_and_recovers_from_a_payload_step(tmp_path):

@@ -1,4 +1,5 @@
-"""A discrete controller of this package as a Python block of the co-simulation graph.
+"""The discrete controllers of this package as Python blocks of the co-simulation graph
+(ControllerBlock; MpcBlock for the MPC, sampled slower than the master step).
 
 The master (pamarm.cosim.master) writes the block's inputs into `u`, calls step(t, h) to
 advance and update_outputs(t) to read the outputs; the block maps these onto the

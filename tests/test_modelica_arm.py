@@ -7,6 +7,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from pamarm.arm import kinematics
 from pamarm.arm.description import default_arm
 from pamarm.arm.dynamics import ArmModel
 from pamarm.modelica import generate, translate
@@ -88,19 +89,19 @@ def test_dynamics_in_another_operation_order_have_the_same_meaning():
     assert generate.same_meaning(reordered, written)
 
 
-def test_another_lapack_rounding_has_the_same_meaning(monkeypatch):
-    """One bit of inv(shape_matrix), the 1/3 of a section's mean length change, differs
-    between the numpy that wrote the committed files and numpy 2.4.6: the generation then
-    has other constants and another order of operations, and the same meaning."""
+def test_another_rounding_of_the_constants_has_the_same_meaning(monkeypatch):
+    """One bit of the shape inverse (pamarm.arm.kinematics._unit_shape_inverse: the 1/3 of a
+    section's mean length change), as another math library may round it: the generation
+    then has other constants and another order of operations, and the same meaning."""
     written = generate.dynamics_source(3)
-    inverse = np.linalg.inv
+    inverse = kinematics._unit_shape_inverse
 
-    def other_rounding(matrix):
-        result = inverse(matrix)
-        result[0, 2] = np.nextafter(result[0, 2], -np.inf)
+    def other_rounding(angles):
+        result = inverse(angles)
+        result[0][2] = float(np.nextafter(result[0][2], -np.inf))
         return result
 
-    monkeypatch.setattr(np.linalg, "inv", other_rounding)
+    monkeypatch.setattr(kinematics, "_unit_shape_inverse", other_rounding)
     rounded = generate.dynamics_source(3)
     assert "(0.3333333333333333)*(q6)" in rounded and "(0.3333333333333333)*(q6)" not in written
     assert _without_numbers(rounded) != _without_numbers(written)

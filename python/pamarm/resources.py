@@ -5,7 +5,8 @@ repository's top level; pyproject.toml maps them onto the packages pamarm.c_laye
 pamarm.modelica_library, so importlib.resources finds them both in an editable install of
 a checkout and in an installed wheel. Compiled parts (FMUs, the co-simulation loop, the
 optimizer's derivatives) go to the user's cache directory, never into the install or the
-checkout, so an installed package builds FMUs from any folder.
+checkout, so an installed package builds FMUs from any folder; the PAM presets a user saves
+go to the user's preset folder (preset_dir).
 """
 
 from __future__ import annotations
@@ -40,3 +41,16 @@ def cache_dir(part: str) -> Path:
         base = Path(xdg) if os.path.isabs(xdg) else Path.home() / ".cache"
         root = base / "pamarm"
     return Path(root) / part
+
+
+def preset_dir() -> Path:
+    """The folder of the user's saved PAM presets (`pamarm pam fit --save-preset NAME`), not
+    created: $PAMARM_HOME/presets if PAMARM_HOME is set, else $XDG_CONFIG_HOME/pamarm/presets
+    (an absolute XDG_CONFIG_HOME only, as for the cache), else ~/.config/pamarm/presets.
+    Read at every call, like cache_dir."""
+    home = os.environ.get("PAMARM_HOME")
+    if home:
+        return Path(home) / "presets"
+    xdg = os.environ.get("XDG_CONFIG_HOME", "")
+    base = Path(xdg) if os.path.isabs(xdg) else Path.home() / ".config"
+    return base / "pamarm" / "presets"

@@ -9,6 +9,8 @@ the spokes brace the PAMs and the force law applies unchanged.
 import casadi as ca
 import numpy as np
 
+from ..numeric import is_symbolic
+
 
 def buckling_load(p) -> float:
     """Euler load (N) of the unpressurized PAM as a clamped-clamped tube.
@@ -18,7 +20,8 @@ def buckling_load(p) -> float:
     """
     outer, inner = p.outer_radius, p.outer_radius - p.bladder_thickness
     second_moment = 0.25 * np.pi * (outer ** 4 - inner ** 4)
-    return float(4.0 * np.pi ** 2 * p.stress_intercepts[0] * second_moment / p.rest_length ** 2)
+    load = 4.0 * np.pi ** 2 * p.stress_intercepts[0] * second_moment / p.rest_length ** 2
+    return load if is_symbolic(load) else float(load)
 
 
 def unbraced_tension(tension, critical_load: float):

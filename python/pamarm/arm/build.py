@@ -2,7 +2,7 @@
 co-simulation's model-based blocks and the sweeps.
 
 An `ArmBuild` holds the keys of an arm component's `build` table (`n_sections`, `damping`,
-`kinetic`, `pam_model`, `ossicles`, `buckling`); `ArmBuild.model()` is the ArmModel every
+`kinetic`, `pam_model`, `pam_preset`, `ossicles`, `buckling`); `ArmBuild.model()` is the ArmModel every
 part uses, so that a plan solved on the CasADi plant and the FMU it is played on carry the
 same equations.
 """
@@ -19,7 +19,9 @@ class ArmBuild:
     """The seed's arm (pamarm.arm.description.default_arm) with n_sections sections.
 
     damping: viscous damping per PAM (N s/m); kinetic: "lumped" (seed Eq. 6.22) or
-    "quadrature"; pam_model: the PAM force law (None: the description's); ossicles=False
+    "quadrature"; pam_model: the PAM force law (None: the description's); pam_preset: the
+    PAM of every section (None: the description's; a shipped or a saved preset,
+    pamarm.pam.presets.load_preset); ossicles=False
     removes the ossicle structure (Seed Sec. 5.4); buckling: PAMs of sections without
     ossicles buckle instead of pushing (pamarm.arm.buckling, Seed Sec. 5.2).
     """
@@ -30,6 +32,7 @@ class ArmBuild:
     pam_model: str | None = None
     ossicles: bool = True
     buckling: bool = True
+    pam_preset: str | None = None
 
     def __post_init__(self):
         if isinstance(self.n_sections, bool) or not isinstance(self.n_sections, int) \
@@ -41,6 +44,9 @@ class ArmBuild:
         if self.pam_model is not None and (not isinstance(self.pam_model, str)
                                            or not self.pam_model):
             raise InputError("pam_model", self.pam_model, "a PAM force model name")
+        if self.pam_preset is not None and (not isinstance(self.pam_preset, str)
+                                            or not self.pam_preset):
+            raise InputError("pam_preset", self.pam_preset, "a PAM preset name")
         for name in ("ossicles", "buckling"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(name, getattr(self, name), "true or false")
@@ -62,13 +68,24 @@ class ArmBuild:
         return asdict(self)
 
     def description(self) -> ArmDescription:
-        """The arm description: default_arm(n_sections) with the ossicles and PAM law chosen."""
+        """The arm description: default_arm(n_sections) with the ossicles, PAM law and PAM
+        preset chosen."""
         description = with_ossicles(default_arm(self.n_sections), self.ossicles)
         if self.pam_model is not None:
             description = description.replace(pam_model=self.pam_model)
+        if self.pam_preset is not None:
+            description = description.replace(sections=tuple(
+                s.replace(pam_preset=self.pam_preset) for s in description.sections))
         return description
 
-    def model(self) -> ArmModel:
-        """The arm's equations (pamarm.arm.dynamics.ArmModel, Seed Eqs. 6.22-6.31)."""
-        return ArmModel(self.description(), kinetic=self.kinetic, damping=self.damping,
-                        buckling=self.buckling)
+    def model(self, description: ArmDescription | None = None, pams=None, damping=None,
+              parameters=None) -> ArmModel:
+        """The arm's equations (pamarm.arm.dynamics.ArmModel, Seed Eqs. 6.22-6.31).
+
+        description, pams, damping and parameters replace the build's own (ArmModel's
+        keywords): the same arm with CasADi symbols for its numbers, the arm FMU's tunable
+        parameters (pamarm.components.arm_parameters)."""
+        return ArmModel(self.description() if description is None else description,
+                        kinetic=self.kinetic,
+                        damping=self.damping if damping is None else damping,
+                        buckling=self.buckling, pams=pams, parameters=parameters)

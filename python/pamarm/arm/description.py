@@ -13,6 +13,7 @@ from importlib import resources
 
 from ..errors import (InputError, require_bool, require_finite, require_integer, require_nonnegative,
                       require_positive)
+from ..numeric import is_symbolic
 from ..units import G_STANDARD, parse_quantity
 
 PAMS_PER_SECTION = 3
@@ -114,14 +115,19 @@ def _defaults() -> dict:
 
 
 def _validate_section(v: dict, prefix: str) -> None:
-    """Raise InputError naming prefix.field for the first bad field of a section."""
+    """Raise InputError naming prefix.field for the first bad field of a section. Fields
+    holding CasADi symbols (the tunable parameters of the arm FMU, whose ranges the FMU
+    checks) are not validated."""
     for name in ("rest_length", "radius", "divider_radius", "ossicle_limit_angle",
                  "ossicle_transition"):
-        require_positive(f"{prefix}.{name}", v[name])
+        if not is_symbolic(v[name]):
+            require_positive(f"{prefix}.{name}", v[name])
     for name in ("mass", "divider_mass", "divider_length", "divider_centre_offset",
                  "ossicle_stiffness"):
-        require_nonnegative(f"{prefix}.{name}", v[name])
-    if v["divider_centre_offset"] > v["divider_length"]:
+        if not is_symbolic(v[name]):
+            require_nonnegative(f"{prefix}.{name}", v[name])
+    if not is_symbolic(v["divider_centre_offset"], v["divider_length"]) \
+            and v["divider_centre_offset"] > v["divider_length"]:
         raise InputError(f"{prefix}.divider_centre_offset", v["divider_centre_offset"],
                          f"a number <= divider_length ({v['divider_length']})")
     angles = v["pam_angles"]

@@ -19,7 +19,9 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError, require_bool, require_finite, require_integer, require_nonnegative
+from ..numeric import is_symbolic
 from ..pam.models import check_model, force
+from ..pam.parameters import PamParameters
 from ..pam.presets import load_preset
 from .buckling import buckling_load, unbraced_tension
 from .description import PAMS_PER_SECTION, ArmDescription
@@ -58,6 +60,10 @@ class ArmModel:
     "quadrature" (1/2 m int_0^1 |dp/dt(s)|^2 ds). divider_rotation adds the dividers'
     rotational kinetic energy (solid cylinders of divider_radius and divider_length).
     damping: viscous coefficient per PAM (N s/m), a number or n_q numbers.
+    pams: one PamParameters per section in place of the sections' presets (None: the
+    presets). parameters: the SX symbols that description, pams and damping may hold in
+    place of numbers (the arm FMU's tunable parameters, pamarm.components.arm_parameters);
+    every Function then takes them as its last input, "parameters".
     buckling: PAMs of sections without ossicles cannot push beyond their Euler load
     (pamarm.arm.buckling; the seed's reason for the ossicles, Sec. 5.2).
 
@@ -71,7 +77,8 @@ class ArmModel:
 
     def __init__(self, description: ArmDescription, *, kinetic: str = "lumped",
                  divider_rotation: bool = False, damping=0.0,
-                 quadrature_nodes: int = QUADRATURE_NODES, buckling: bool = False):
+                 quadrature_nodes: int = QUADRATURE_NODES, buckling: bool = False,
+                 pams=None, parameters=None):
         if not isinstance(description, ArmDescription):
             raise InputError("description", type(description).__name__, "an ArmDescription")
         if kinetic not in KINETIC_MODELS:
@@ -90,7 +97,11 @@ class ArmModel:
         except InputError:
             raise InputError("pam_model", description.pam_model,
                              "one of gaylord, force_balance, mooney_rivlin") from None
-        self.pams = [self._preset(i, s.pam_preset) for i, s in enumerate(description.sections)]
+        self.pams = [self._preset(i, s.pam_preset) for i, s in enumerate(description.sections)] \
+            if pams is None else self._pam_list(pams)
+        self.parameters = ca.SX(0, 1) if parameters is None else ca.vec(ca.SX(parameters))
+        if not self.parameters.is_valid_input():
+            raise InputError("parameters", str(parameters), "CasADi SX symbols")
         self._q = ca.SX.sym("q", self.n_q)
         self._qd = ca.SX.sym("qd", self.n_q)
         self._payload = ca.SX.sym("payload_mass")
@@ -103,7 +114,25 @@ class ArmModel:
             values = np.repeat(values, self.n_q)
         if values.size != self.n_q:
             raise InputError("damping", damping, f"a number or {self.n_q} numbers (N s/m)")
-        return np.array([require_nonnegative(f"damping[{k}]", v) for k, v in enumerate(values)])
+        values = [v if is_symbolic(v) else require_nonnegative(f"damping[{k}]", v)
+                  for k, v in enumerate(values)]
+        return np.array(values, dtype=object if is_symbolic(*values) else float)
+
+    def _pam_list(self, pams) -> list:
+        """One PamParameters per section, given in place of the sections' presets."""
+        pams = list(pams)
+        if len(pams) != self.description.n_sections or not all(
+                isinstance(p, PamParameters) for p in pams):
+            raise InputError("pams", pams, f"{self.description.n_sections} PamParameters, "
+                             "one per section")
+        return pams
+
+    def _function(self, name, inputs, outputs, input_names, output_names, options=None):
+        """ca.Function of the model's inputs; with symbolic description entries (the
+        parameters given to the constructor) these come last, as input "parameters"."""
+        if self.parameters.numel():
+            inputs, input_names = [*inputs, self.parameters], [*input_names, "parameters"]
+        return ca.Function(name, inputs, outputs, input_names, output_names, options or {})
 
     @staticmethod
     def _preset(index: int, name: str):
@@ -112,6 +141,11 @@ class ArmModel:
             return load_preset(name)
         except InputError as error:
             raise InputError(f"sections[{index}].pam_preset", name, error.expected) from None
+
+    @property
+    def _damping_column(self):
+        """The per-PAM damping as a column (numbers or symbols)."""
+        return ca.vertcat(*self.damping)
 
     # --- energies (SX expressions) -----------------------------------------------------
 
@@ -153,7 +187,7 @@ class ArmModel:
             omega = _vee(ca.mtimes(rotation.T, rotation_rate))
             m, rho, d = section.divider_mass, section.divider_radius, section.divider_length
             transverse = m * (3.0 * rho * rho + d * d) / 12.0
-            bodies.append((ca.DM([transverse, transverse, 0.5 * m * rho * rho]), omega))
+            bodies.append((ca.vertcat(transverse, transverse, 0.5 * m * rho * rho), omega))
         return bodies
 
     @cached_property
@@ -243,26 +277,26 @@ class ArmModel:
     @cached_property
     def kinetic_energy(self) -> ca.Function:
         """T(q, qd) in J, payload inertia at description.payload_mass (Seed Eq. 6.22)."""
-        return ca.Function("kinetic_energy", [self._q, self._qd],
+        return self._function("kinetic_energy", [self._q, self._qd],
                            [self._at_description_payload(self._kinetic_expr)],
                            ["q", "qd"], ["T"])
 
     @cached_property
     def mass_matrix(self) -> ca.Function:
         """M(q), symmetric positive definite (Seed Eqs. 6.25-6.26)."""
-        return ca.Function("mass_matrix", [self._q],
+        return self._function("mass_matrix", [self._q],
                            [self._at_description_payload(self._mass_expr)], ["q"], ["M"])
 
     @cached_property
     def mass_matrix_payload(self) -> ca.Function:
         """M(q, payload) with the payload mass as an argument (Seed Eqs. 6.25-6.26)."""
-        return ca.Function("mass_matrix_payload", [self._q, self._payload], [self._mass_expr],
+        return self._function("mass_matrix_payload", [self._q, self._payload], [self._mass_expr],
                            ["q", "payload_mass"], ["M"])
 
     @cached_property
     def bias(self) -> ca.Function:
         """C(q, qd) qd with the payload mass as an argument, without forming C (Seed Eq. 6.27)."""
-        return ca.Function("bias", [self._q, self._qd, self._payload], [self._bias_expr()],
+        return self._function("bias", [self._q, self._qd, self._payload], [self._bias_expr()],
                            ["q", "qd", "payload_mass"], ["Cqd"])
 
     @cached_property
@@ -271,7 +305,7 @@ class ArmModel:
         mass = self._at_description_payload(self._mass_expr)
         mass_rate = ca.reshape(ca.jtimes(ca.vec(mass), self._q, self._qd), self.n_q, self.n_q)
         a = ca.jacobian(ca.mtimes(mass, self._qd), self._q)
-        return ca.Function("coriolis", [self._q, self._qd],
+        return self._function("coriolis", [self._q, self._qd],
                            [0.5 * (mass_rate + a - a.T)], ["q", "qd"], ["C"])
 
     def _inertial_forces_expr(self, a):
@@ -294,7 +328,7 @@ class ArmModel:
         implicit (acceleration as unknown) formulation, about three times fewer operations
         than d/dt(dT/dqd) - dT/dq."""
         a = ca.SX.sym("a", self.n_q)
-        return ca.Function("inertial_forces", [self._q, self._qd, a],
+        return self._function("inertial_forces", [self._q, self._qd, a],
                            [self._at_description_payload(self._inertial_forces_expr(a))],
                            ["q", "qd", "a"], ["Mqdd_Cqd"])
 
@@ -306,21 +340,21 @@ class ArmModel:
         pressure = ca.SX.sym("P_gauge", self.n_q)
         a = ca.SX.sym("a", self.n_q)
         value = self._inertial_forces_expr(a) + ca.gradient(self._potential_expr, self._q) \
-            + self._pam_force_expr(pressure) + ca.DM(self.damping) * self._qd
-        return ca.Function("arm_residual", [ca.vertcat(self._q, self._qd),
+            + self._pam_force_expr(pressure) + self._damping_column * self._qd
+        return self._function("arm_residual", [ca.vertcat(self._q, self._qd),
                                             ca.vertcat(pressure, self._payload), a],
                            [value], ["x", "u", "a"], ["r"], {"cse": True})
 
     @cached_property
     def potential(self) -> ca.Function:
         """V(q, payload) in J: gravity of all masses and payload, plus ossicles."""
-        return ca.Function("potential", [self._q, self._payload], [self._potential_expr],
+        return self._function("potential", [self._q, self._payload], [self._potential_expr],
                            ["q", "payload_mass"], ["V"])
 
     @cached_property
     def gravity(self) -> ca.Function:
         """G(q, payload) = dV/dq in N (Seed Eq. 6.31 with the ossicle potential included)."""
-        return ca.Function("gravity", [self._q, self._payload],
+        return self._function("gravity", [self._q, self._payload],
                            [ca.gradient(self._potential_expr, self._q)],
                            ["q", "payload_mass"], ["G"])
 
@@ -328,7 +362,7 @@ class ArmModel:
     def pam_forces(self) -> ca.Function:
         """F(q, P_gauge): PAM tensions in N (positive pulls); the generalized force is -F."""
         pressure = ca.SX.sym("P_gauge", self.n_q)
-        return ca.Function("pam_forces", [self._q, pressure], [self._pam_force_expr(pressure)],
+        return self._function("pam_forces", [self._q, pressure], [self._pam_force_expr(pressure)],
                            ["q", "P_gauge"], ["F"])
 
     @cached_property
@@ -341,22 +375,22 @@ class ArmModel:
         pressure = ca.SX.sym("P_gauge", self.n_q)
         u = ca.vertcat(pressure, self._payload)
         x = ca.vertcat(self._q, self._qd)
-        rhs = -self._pam_force_expr(pressure) - ca.DM(self.damping) * self._qd \
+        rhs = -self._pam_force_expr(pressure) - self._damping_column * self._qd \
             - self._bias_expr() - ca.gradient(self._potential_expr, self._q)
         upper = ca.chol(self._mass_expr)  # M = U^T U, M is positive definite
         acceleration = ca.solve(upper, ca.solve(upper.T, rhs))
-        return ca.Function("arm_ode", [x, u], [ca.vertcat(self._qd, acceleration)],
+        return self._function("arm_ode", [x, u], [ca.vertcat(self._qd, acceleration)],
                            ["x", "u"], ["xdot"], {"cse": True})
 
     @cached_property
     def tip_position(self) -> ca.Function:
         """End of the last divider in the base frame (m)."""
-        return ca.Function("tip_position", [self._q], [self._poses[-1].end], ["q"], ["p"])
+        return self._function("tip_position", [self._q], [self._poses[-1].end], ["q"], ["p"])
 
     @cached_property
     def tip_rotation(self) -> ca.Function:
         """Orientation of the last divider in the base frame."""
-        return ca.Function("tip_rotation", [self._q], [self._poses[-1].rotation], ["q"], ["R"])
+        return self._function("tip_rotation", [self._q], [self._poses[-1].rotation], ["q"], ["R"])
 
     @cached_property
     def section_angles(self) -> ca.Function:
@@ -366,13 +400,13 @@ class ArmModel:
             bx, by = pose.bending
             thetas.append(ca.sqrt(bx * bx + by * by))
             phis.append(ca.atan2(by, bx))
-        return ca.Function("section_angles", [self._q], [ca.vertcat(*thetas, *phis)],
+        return self._function("section_angles", [self._q], [ca.vertcat(*thetas, *phis)],
                            ["q"], ["angles"])
 
     @cached_property
     def section_lengths(self) -> ca.Function:
         """[h_1..N] section lengths (m), Seed Eq. 6.3."""
-        return ca.Function("section_lengths", [self._q], [ca.vertcat(*[p.h for p in self._poses])],
+        return self._function("section_lengths", [self._q], [ca.vertcat(*[p.h for p in self._poses])],
                            ["q"], ["h"])
 
 
@@ -389,7 +423,7 @@ class ArmModel:
                   ("absolute PAM pressure must be >= 0", _margin(pressure + P_ATM)),
                   ("payload mass must be >= 0", _margin(self._payload)),
                   ("the state must be finite", _margin(1e300 - ca.fabs(x)))]
-        return [(message, ca.Function(f"check_{k}", [x, u], [value], ["x", "u"], ["margin"]))
+        return [(message, self._function(f"check_{k}", [x, u], [value], ["x", "u"], ["margin"]))
                 for k, (message, value) in enumerate(checks)]
 
     def check_input(self, x, u):

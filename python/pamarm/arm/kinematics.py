@@ -10,6 +10,7 @@ so positions, rotations and their derivatives of any order exist at theta = 0.
 Functions work on floats, numpy arrays and CasADi SX/MX alike.
 """
 
+import math
 from math import factorial
 from typing import NamedTuple
 
@@ -72,14 +73,32 @@ def shape_matrix(r: float, pam_angles) -> np.ndarray:
     return np.column_stack([np.ones(PAMS_PER_SECTION), -r * np.cos(angles), -r * np.sin(angles)])
 
 
-def bending_vector(dl, r: float, pam_angles):
+def _unit_shape_inverse(pam_angles) -> list:
+    """Inverse of shape_matrix(1, pam_angles) in closed form (adjugate over determinant).
+
+    Row j of the matrix is [1, -cos phi_j, -sin phi_j]; its determinant is
+    sin(phi_2 - phi_1) + sin(phi_3 - phi_2) + sin(phi_1 - phi_3), nonzero for three distinct
+    angles. Plain float arithmetic: no LAPACK whose last bit varies between builds.
+    """
+    a = [[1.0, -math.cos(phi), -math.sin(phi)] for phi in pam_angles]
+    cofactor = [[a[(j + 1) % 3][(k + 1) % 3] * a[(j + 2) % 3][(k + 2) % 3]
+                 - a[(j + 1) % 3][(k + 2) % 3] * a[(j + 2) % 3][(k + 1) % 3]
+                 for k in range(3)] for j in range(3)]
+    determinant = sum(a[0][k] * cofactor[0][k] for k in range(3))
+    return [[cofactor[j][k] / determinant for j in range(3)] for k in range(3)]
+
+
+def bending_vector(dl, r, pam_angles):
     """(dh, bx, by) from the three PAM length changes dl; linear, hence smooth everywhere.
 
     Inverse of shape_matrix; for PAMs 120 deg apart it gives dh = mean(dl) (Seed Eq. 6.3)
     and theta = |b| = 2 sqrt(l1^2+l2^2+l3^2-l1 l2-l1 l3-l2 l3)/(3 r) (Seed Eq. 6.4).
+    shape_matrix(r) = shape_matrix(1) diag(1, r, r), so the bending rows are those of the
+    unit inverse divided by r: r may be a CasADi symbol (a tunable FMU parameter).
     """
-    inverse = np.linalg.inv(shape_matrix(r, pam_angles))
-    return tuple(sum(inverse[k, j] * dl[j] for j in range(PAMS_PER_SECTION)) for k in range(3))
+    inverse = _unit_shape_inverse(pam_angles)
+    dh, bx, by = (sum(inverse[k][j] * dl[j] for j in range(PAMS_PER_SECTION)) for k in range(3))
+    return dh, bx / r, by / r
 
 
 def section_shape(dl, r: float, pam_angles):

@@ -2,6 +2,9 @@
 
 Both wrap pamarm.arm.dynamics.ArmModel: states q (PAM length changes, positive =
 lengthening) and their rates; inputs the absolute PAM pressures and the tip payload;
+parameters the ambient pressure and the arm's physical parameters, settable before
+initialization (pamarm.components.arm_parameters: geometry, masses, ossicles, damping,
+the PAM laws' coefficients; the generated C reads them from its parameter vector);
 outputs PAM lengths, internal volumes and volume rates (for the pneumatic chambers), PAM
 tensions, section angles and planes, tip position and orientation (Seed Eqs. 6.1-6.31).
 """
@@ -15,6 +18,7 @@ from ..arm.description import PAMS_PER_SECTION
 from ..errors import InputError
 from ..pam.geometry import braid_length, internal_volume
 from ..units import P_ATM
+from .arm_parameters import range_checks, symbolic_arm, tunable_parameters
 from .base import Component, Variable, register
 from .pneumatics import MAX_PORT_PRESSURE
 
@@ -50,12 +54,15 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
         raise InputError("build.n_sections", build.n_sections,
                          f"at most {MAX_SECTIONS} sections (the FMU's generated code grows as "
                          "the cube of the sections: 6 take over 10 minutes to compile)")
-    model = build.model()
+    tunables = tunable_parameters(build)
+    x = ca.SX.sym("x", 2 * build.n_sections * PAMS_PER_SECTION)
+    u = ca.SX.sym("u", x.numel() // 2 + 1)
+    p = ca.SX.sym("p", 1 + len(tunables))
+    symbols = [p[1 + n] for n in range(len(tunables))]
+    model = symbolic_arm(build, tunables, symbols)
+    physical = ca.vertcat(*symbols)
     description = model.description
     n_q, n_s = model.n_q, description.n_sections
-    x = ca.SX.sym("x", 2 * n_q)
-    u = ca.SX.sym("u", n_q + 1)
-    p = ca.SX.sym("p", 1)
     acceleration = ca.SX.sym("a", n_q)
     q, qd = x[:n_q], x[n_q:]
     gauge = ca.vertcat(u[:n_q] - p[0], u[n_q])
@@ -64,12 +71,14 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
                            for k in range(n_q)])
     volumes = ca.vertcat(*[internal_volume(pams[k], lengths[k]) for k in range(n_q)])
     volume_rates = ca.jtimes(volumes, q, qd)
-    outputs = ca.vertcat(lengths, volumes, volume_rates, model.pam_forces(q, gauge[:n_q]),
-                         model.section_angles(q), model.tip_position(q),
-                         ca.vec(model.tip_rotation(q).T))
+    outputs = ca.vertcat(lengths, volumes, volume_rates,
+                         model.pam_forces(q, gauge[:n_q], physical),
+                         model.section_angles(q, physical), model.tip_position(q, physical),
+                         ca.vec(model.tip_rotation(q, physical).T))
     braid_margin = ca.vertcat(*[braid_length(pams[k]) - lengths[k] for k in range(n_q)])
-    checks = [(message, ca.Function(f"arm_check_{k}", [x, u, p], [function(x, gauge)]))
-              for k, (message, function) in enumerate(model.input_checks)]
+    checks = range_checks(tunables, symbols, x, u, p)
+    checks += [(message, ca.Function(f"arm_check_{k}", [x, u, p], [function(x, gauge, physical)]))
+               for k, (message, function) in enumerate(model.input_checks)]
     checks.append(("PAM length beyond the braid limit: L must stay below L0/sin(theta0)",
                    ca.Function("arm_braid_limit", [x, u, p], [ca.mmin(braid_margin)])))
     checks.append(("PAM internal volume must stay positive",
@@ -87,8 +96,8 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
     inputs = [Variable(f"p[{k + 1}]", "Pa", f"absolute pressure in {pam_of_section(k)}",
                        pressures[k], min=0.0, max=MAX_PRESSURE, display_unit="kPa")
               for k in range(n_q)]
-    inputs.append(Variable("payload_mass", "kg", "tip payload mass", description.payload_mass,
-                           min=0.0, display_unit="g"))
+    inputs.append(Variable("payload_mass", "kg", "tip payload mass",
+                           build.description().payload_mass, min=0.0, display_unit="g"))
     section_outputs = (
         [Variable(f"theta[{i + 1}]", "rad", f"bending angle of section {i + 1}", 0.0,
                   display_unit="deg") for i in range(n_s)]
@@ -102,7 +111,8 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
     return Component(
         name=name,
         description=f"{n_s}-section PAM arm ({description.pam_model} PAMs, damping {build.damping} N s/m)",
-        parameters=[Variable("p_atm", "Pa", "ambient pressure", P_ATM, min=0.0, display_unit="kPa")],
+        parameters=[Variable("p_atm", "Pa", "ambient pressure", P_ATM, min=0.0, display_unit="kPa"),
+                    *(t.variable for t in tunables)],
         inputs=inputs,
         outputs=(pam_variables("L", "m", "length", display="mm")
                  + pam_variables("V", "m3", "internal volume", display="cm3")
@@ -111,9 +121,9 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
                  + section_outputs + tip + rotation),
         states=(pam_variables("q", "m", "length change", display="mm")
                 + pam_variables("qd", "m/s", "length change rate", display="mm/s")),
-        derivatives=ca.Function(f"{name}_ode", [x, u, p], [model.ode(x, gauge)]),
+        derivatives=ca.Function(f"{name}_ode", [x, u, p], [model.ode(x, gauge, physical)]),
         residual=ca.Function(f"{name}_residual", [x, u, p, acceleration],
-                             [model.residual(x, gauge, acceleration)]),
+                             [model.residual(x, gauge, acceleration, physical)]),
         outputs_fn=ca.Function(f"{name}_outputs", [x, u, p], [outputs]),
         checks=checks,
         documentation=__doc__,

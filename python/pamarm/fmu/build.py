@@ -2,9 +2,10 @@
 
 An FMU's cache key is known without building anything: the component name and its build
 keywords (floats normalized), the FMI version, the compiler and its flags, the text of the
-shared C layer, and the version of what generates the model code: the Python modules of
-this builder and of the components with every pamarm module they import, the package data
-the models read, and the versions of CasADi, NumPy, SciPy and Python. A build whose key is
+shared C layer, the user's saved PAM presets (pamarm.resources.preset_dir), and the version
+of what generates the model code: the Python modules of this builder and of the components
+with every pamarm module they import, the package data the models read, and the versions
+of CasADi, NumPy, SciPy and Python. A build whose key is
 in the cache (<cache>/fmu/<name>-fmi<v>-<hash>/, pamarm.resources.cache_dir) returns it
 without creating the component or generating code. A miss generates, compiles and packs;
 compiled objects are cached by their own content, so FMI 2 and FMI 3 builds of one
@@ -32,6 +33,7 @@ from pathlib import Path
 
 from ..components.base import COMPONENT_MODULES, COUNT_KEYWORDS, create_component
 from ..errors import InputError, PamarmError
+from ..pam.presets import saved_preset_files
 from ..resources import c_layer, cache_dir
 from .codegen import dependencies, write_model_sources
 from .model_description import build_description, model_description
@@ -179,8 +181,9 @@ def _normalized(key: str, value):
 
 def _cache_key(component_name: str, fmi_version: int, keywords: dict) -> str:
     """Hex digest naming an FMU in the cache: the description of the component (name and
-    normalized keywords), the FMI version, the compiler and flags, the generator version and
-    the text of this version's C layer (read at every call: it is compiled from the files)."""
+    normalized keywords), the FMI version, the compiler and flags, the generator version, the
+    text of this version's C layer and the user's saved PAM presets (read at every call: a
+    preset saved again under its name changes the FMUs built from it)."""
     digest = hashlib.sha256(json.dumps(
         [component_name, keywords, fmi_version, CC, CFLAGS, WARNINGS, VECTORIZE, BIG_SOURCE,
          _generator_version()], sort_keys=True, default=repr).encode())
@@ -188,6 +191,8 @@ def _cache_key(component_name: str, fmi_version: int, keywords: dict) -> str:
     for path in _shared_sources(fmi_version):
         digest.update(path.relative_to(layer).as_posix().encode()
                       + hashlib.sha256(path.read_bytes()).digest())
+    for name, path in saved_preset_files().items():
+        digest.update(name.encode() + hashlib.sha256(path.read_bytes()).digest())
     return digest.hexdigest()
 
 

@@ -18,9 +18,10 @@ Run `python -m pamarm.modelica.generate` after changing the arm model; the tests
 that the files are up to date.
 
 Up to date means the same meaning, not the same bytes (same_meaning): the constants of the
-arm come out of numpy/LAPACK (np.linalg.inv in pamarm.arm.kinematics.bending_vector), whose
-last bit depends on the numpy (OpenBLAS) version, and one changed bit moves CasADi's order
-of operations too. A generated dynamics model is therefore compared by evaluating both
+arm come out of floating-point arithmetic on the description (the closed-form inverse of
+pamarm.arm.kinematics.bending_vector takes sines and cosines of the PAM angles, whose last
+bit may differ between math libraries, as the LAPACK inverse it replaced did between numpy
+versions), and one changed bit moves CasADi's order of operations too. A generated dynamics model is therefore compared by evaluating both
 versions' equations at random states, every other file by its tokens, the numbers to 1e-12
 relative in both. The command writes only the files whose meaning changed, so that a
 regeneration under other dependency versions leaves the repository as it is.
@@ -491,8 +492,8 @@ def _sample_inputs(text: str) -> dict:
 def same_meaning(old_text: str, new_text: str) -> bool:
     """Whether two versions of a generated file describe the same model.
 
-    The generated arm constants differ in their last bit between numpy versions (see the
-    module docstring), so bytes are the wrong test. A dynamics model (Generated*Dynamics,
+    The generated arm constants may differ in their last bit between math libraries (see
+    the module docstring), so bytes are the wrong test. A dynamics model (Generated*Dynamics,
     one equation per CasADi operation) has the same meaning when its declarations and
     documentation have the same tokens and every output agrees at random inputs
     (_sample_inputs) to MEANING_TOLERANCE, whatever the order of the operations. Any other

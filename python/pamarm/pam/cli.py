@@ -178,9 +178,22 @@ def run_fit(args) -> int:
     """Identify a model's parameters from a force-map CSV."""
     from .identification import identify
 
+    from .presets import require_preset_name, save_preset
+
+    if args.save_preset is not None:
+        require_preset_name(args.save_preset)
     data = _read_data(args)
     result = identify(data, args.model, args.powers, **_fit_options(args))
-    emit(result.to_dict(), args.json, _fit_text(result))
+    report, text = result.to_dict(), _fit_text(result)
+    if args.save_preset is not None:
+        path = save_preset(args.save_preset, result.parameters,
+                           source=f"pamarm pam fit {args.data} ({report['structure']}, "
+                                  f"{args.model})",
+                           notes=f"RMS error {report['errors']['rms_percent']:.3f} % of the "
+                                 "largest force")
+        report["saved_preset"] = {"name": args.save_preset, "path": str(path)}
+        text += f"\nsaved as preset {args.save_preset}: {path}"
+    emit(report, args.json, text)
     return 0
 
 
@@ -308,6 +321,11 @@ def register(subparsers) -> None:
     fit.add_argument("--model", default="force_balance", choices=FITTABLE_MODELS,
                      help="model to fit: force_balance (seed Sec. 2.4) or mooney_rivlin (Sec. 4.3)")
     fit.add_argument("--powers", default="1,3", help=POWERS_HELP)
+    fit.add_argument("--save-preset", metavar="NAME",
+                     help="save the fitted PAM as preset NAME in the user's preset folder "
+                          "($PAMARM_HOME/presets, else ~/.config/pamarm/presets), usable "
+                          "wherever a preset name is (pam commands, arm descriptions, FMU "
+                          "builds)")
     json_option(fit)
 
     search = command("search", run_search, "fit and rank every bladder-law structure "

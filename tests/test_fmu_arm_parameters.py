@@ -12,8 +12,11 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
+from pamarm.arm.build import ArmBuild
 from pamarm.arm.description import default_arm
 from pamarm.arm.dynamics import ArmModel
+from pamarm.components.arm import arm_component
+from pamarm.components.arm_parameters import tunable_parameters
 from pamarm.fmu import build_fmu
 from pamarm.fmu.check import OpenFmu
 from pamarm.fmu.importers import run_importer
@@ -198,3 +201,50 @@ def test_the_default_parameters_give_the_default_arm(arm):
     assert _relative_error(result, arm["default"]) < REQUIRED
     assert P_ATM == float(next(v.start for v in read_model_description(str(arm[2])).modelVariables
                                if v.name == "p_atm"))
+
+
+@pytest.mark.parametrize("build", [
+    ArmBuild(n_sections=2, pam_model="mooney_rivlin"),
+    ArmBuild(n_sections=1, pam_model="gaylord", ossicles=False),
+    ArmBuild(n_sections=2, kinetic="quadrature", damping=20.0),
+])
+def test_every_parameter_reaches_the_equations(build):
+    """For other builds (force laws, no ossicles: buckling, quadrature): the component's x' at
+    the start values equals the numeric model's, and with every parameter scaled by 1.01 it
+    equals the model built from the scaled description and presets (CasADi only, no FMU)."""
+    component = arm_component(build)
+    tunables = tunable_parameters(build)
+    names = [v.name for v in component.parameters]
+    assert names == ["p_atm"] + [t.variable.name for t in tunables]
+    if build.pam_model == "mooney_rivlin":
+        assert "section[1].pam.c10" in names and "section[1].pam.E1I" not in names
+    if not build.ossicles:
+        assert not any("ossicle" in n for n in names)
+    rng = np.random.default_rng(7)
+    n = component.n_x // 2
+    x = np.concatenate([rng.uniform(-0.004, 0.004, n), rng.uniform(-0.05, 0.05, n)])
+    u = np.array([v.start for v in component.inputs])
+    u[-1] = 0.02
+    gauge = np.concatenate([u[:n] - P_ATM, u[n:]])
+    x0, _, p = component.start_vectors()
+    reference = np.array(build.model().ode(x, gauge)).ravel()
+    np.testing.assert_allclose(np.array(component.derivatives(x, u, p)).ravel(), reference,
+                               rtol=1e-9, atol=1e-9 * np.max(np.abs(reference)))
+    scaled = p * np.r_[1.0, np.full(len(tunables), 1.01)]
+    model = build.model()
+    sections = [s.replace(**{t.field: 1.01 * getattr(s, t.field) for t in tunables
+                             if t.target == "section" and t.index == i})
+                for i, s in enumerate(model.description.sections)]
+    pams = []
+    for i, pam in enumerate(model.pams):
+        fields = {t.field: 1.01 * getattr(pam, t.field) for t in tunables
+                  if t.target == "pam" and t.index == i and not t.field.endswith("]")}
+        terms = {side: tuple(1.01 * v for v in getattr(pam, side))
+                 for side in ("stress_intercepts", "stress_slopes")}
+        pams.append(pam.replace(**fields, **(terms if model.description.pam_model == "force_balance" else {})))
+    changed = build.model(description=model.description.replace(sections=tuple(sections)),
+                          pams=pams, damping=1.01 * build.damping)
+    expected = np.array(changed.ode(x, gauge)).ravel()
+    np.testing.assert_allclose(np.array(component.derivatives(x, u, scaled)).ravel(), expected,
+                               rtol=1e-9, atol=1e-9 * np.max(np.abs(expected)))
+    assert np.max(np.abs(expected - reference)) > 1e-4 * np.max(np.abs(reference))

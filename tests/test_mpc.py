@@ -165,6 +165,25 @@ def test_bad_mpc_options_are_refused_in_one_line(tmp_path, key, value, expected)
     assert not (tmp_path / "out").exists()              # refused before any work
 
 
+def test_a_jacobi_master_is_refused(tmp_path):
+    """Jacobi re-evaluates no feedthrough (as FMU importers), so the block would never see a
+    sample's measurement at its sample: refused before any work."""
+    scenario = load_scenario(SCENARIO).override({"master.algorithm": "jacobi"})
+    with pytest.raises(PamarmError, match="master.algorithm='jacobi'.*gauss-seidel"):
+        run_scenario(scenario, tmp_path / "out", plots=False, echo=lambda text: None)
+
+
+def test_the_block_stops_a_jacobi_run_instead_of_holding_its_first_set_points():
+    from pamarm.cosim.failures import CosimError
+    from pamarm.cosim.master import Master
+    from pamarm.scenarios.runner import build_system, fmu_paths
+
+    scenario = load_scenario(SCENARIO)
+    system = build_system(scenario, fmu_paths(scenario))
+    with pytest.raises(CosimError, match="mpc.*Gauss-Seidel"):
+        Master(system, 1e-3, "jacobi").run(0.05)
+
+
 def test_settings_refuse_bad_values_naming_the_field():
     with pytest.raises(InputError, match="pressure_max"):
         MpcSettings(pressure_min=300e3, pressure_max=200e3)

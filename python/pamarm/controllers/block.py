@@ -119,6 +119,10 @@ class MpcBlock(Element):
         if not np.isclose(step_size, self.controller.settings.dt, rtol=1e-9, atol=0.0):
             raise InputError(f"{self.name}.step_size", step_size,
                              f"the MPC's sample time {self.controller.settings.dt} s")
+        if self._solved != time:
+            raise InputError(f"{self.name}.algorithm", "jacobi",
+                             "a Gauss-Seidel master: a sample's set points need its outputs "
+                             "re-evaluated from the inputs at the sample (feedthrough)")
         self.controller.advance()
 
     def save_state(self):

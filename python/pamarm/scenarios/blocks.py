@@ -126,6 +126,11 @@ def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: 
         if error.field.startswith("blocks."):
             raise
         raise InputError(field(f"target.{error.field}"), error.value, error.expected) from None
+    if scenario.master["algorithm"] != "gauss-seidel":
+        raise InputError("master.algorithm", scenario.master["algorithm"],
+                         f"'gauss-seidel' with an mpc block (blocks.{name}: its set points act "
+                         "at the sample they are measured at, which needs the feedthrough "
+                         "re-evaluation Jacobi does not do)")
     master_step = scenario.master["step"]
     dt = value("sample_time", "s", "20ms")
     multiple = dt / master_step

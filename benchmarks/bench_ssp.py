@@ -74,7 +74,9 @@ def arm_in_three_section_motions() -> dict:
     its 8 s, Gauss-Seidel, input derivatives for the arm), replayed: the co-simulation records the
     chamber pressures at every step; the arm FMU alone then gets at step n the pressures of
     t_n and their slope over the last step (what the master hands it) and its doStep is timed
-    alone. Returns {"median", "worst"} over REPEATS replays, seconds per step."""
+    alone. Returns {"median", "worst"} over REPEATS replays, seconds per step, and "q_error":
+    the largest difference of the replayed q from the co-simulation's (m): the replay did the
+    co-simulation's work."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -87,11 +89,14 @@ def arm_in_three_section_motions() -> dict:
         frame = run_scenario(scenario, out, plots=False, progress=False, echo=lambda s: None,
                              variants=[0])[0][1].frame
     pressures = np.column_stack([frame[f"chamber{k}.p"].to_numpy() for k in range(1, 10)])
+    q_cosim = np.column_stack([frame[f"arm.q[{k}]"].to_numpy() for k in range(1, 10)])[1:]
     slopes = np.vstack([np.zeros((1, 9)), np.diff(pressures, axis=0) / H])
     path = fmu_paths(scenario)["arm"]
     description = read_model_description(str(path))
     references = {v.name: v.valueReference for v in description.modelVariables}
     vr = (ctypes.c_uint * 9)(*[references[f"p[{k}]"] for k in range(1, 10)])
+    vr_q = (ctypes.c_uint * 9)(*[references[f"q[{k}]"] for k in range(1, 10)])
+    q, q_error = (ctypes.c_double * 9)(), 0.0
     orders = (ctypes.c_int * 9)(*([1] * 9))
     directory = extract(str(path))
     figures = []
@@ -112,10 +117,13 @@ def arm_in_three_section_motions() -> dict:
             spent += time.perf_counter() - start
             if status != 0:
                 raise RuntimeError(f"arm doStep {n} failed")
+            if not figures:
+                slave.fmi2GetReal(component, vr_q, 9, q)
+                q_error = max(q_error, float(np.max(np.abs(np.array(q) - q_cosim[n]))))
         slave.terminate()
         slave.freeInstance()
         figures.append(spent / (len(pressures) - 1))
-    return {"median": statistics.median(figures), "worst": max(figures)}
+    return {"median": statistics.median(figures), "worst": max(figures), "q_error": q_error}
 
 
 def main() -> int:
@@ -149,7 +157,9 @@ def main() -> int:
               f"  ({median / reference:.2f} x pamarm)")
     arm = arm_in_three_section_motions()
     print(f"arm doStep in three_section_motions (shipped: Gauss-Seidel, input derivatives, 1e-5), "
-          f"replayed: median {arm['median'] * 1e6:.1f} us/step, worst {arm['worst'] * 1e6:.1f}")
+          f"replayed: median {arm['median'] * 1e6:.1f} us/step, worst {arm['worst'] * 1e6:.1f} "
+          f"(replayed q within {arm['q_error']:.1e} m of the co-simulation's), load average "
+          f"{os.getloadavg()[0]:.1f}")
     return 0
 
 

@@ -25,7 +25,7 @@ from pamarm.cosim.element import Element
 from pamarm.errors import InputError
 from pamarm.fmu.importers import IMPORTERS, run_ssp
 from pamarm.scenarios.block_fmus import block_component, block_fmu
-from pamarm.scenarios.blocks import pressure_pid_block
+from pamarm.scenarios.blocks import pressure_pid_block, tip_cascade_block
 from pamarm.scenarios.runner import fmu_paths, run_scenario
 from pamarm.scenarios.spec import load_scenario
 from pamarm.scenarios.ssp import SSP_PARAMETER_SET, export_ssp
@@ -34,10 +34,13 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 EXPORTED = ["valve_step", "single_section_loads", "three_section_motions", "pam_characterization",
             "section_setpoint_playback"]
-"""Shipped scenarios whose blocks all have an FMU form and export at once (reach_target too,
-after its OCP solve: the slow tests at the end)."""
+"""Shipped scenarios whose blocks all have an FMU form and export at once."""
 
-REFUSED = {"reach_and_hold": "blocks.hold='tip_cascade'", "mpc_track": "blocks.mpc='mpc'"}
+OPTIMAL = ["reach_target", "reach_and_hold"]
+"""Shipped scenarios that export after their OCP solve (a playback or plan of "@optimal"):
+the slow tests at the end."""
+
+REFUSED = {"mpc_track": "blocks.mpc='mpc'"}
 """Shipped scenarios with a block whose law has no FMU form, and how the refusal names it."""
 
 
@@ -47,7 +50,7 @@ def _pamarm_ssp(scenario_path, out):
 
 
 def test_every_shipped_scenario_is_listed():
-    assert {path.stem for path in SCENARIOS.glob("*.toml")} == set(EXPORTED) | set(REFUSED) | {"reach_target"}
+    assert {path.stem for path in SCENARIOS.glob("*.toml")} == set(EXPORTED) | set(REFUSED) | set(OPTIMAL)
 
 
 @pytest.fixture(scope="module")
@@ -205,6 +208,57 @@ def test_a_discrete_block_fmu_steps_as_its_python_block(block):
     slave.freeInstance()
 
 
+def _cascade_plan(path, q_end, tip_end):
+    """A plan CSV (the optimizer's columns) ramping to 100 kPa gauge in PAMs 1, 5, 9 and 20 kPa
+    in the others over 0.3 s, its PAM lengths and tip ramping to q_end and tip_end."""
+    import pandas as pd
+
+    final = np.array([100e3 if k in (0, 4, 8) else 20e3 for k in range(9)])
+    rows = []
+    for t in np.linspace(0.0, 0.3, 7):
+        f = t / 0.3
+        rows.append({"time": t, **{f"pam[{k + 1}].p_gauge": final[k] * f for k in range(9)},
+                     **{f"q[{k + 1}]": q_end[k] * f for k in range(9)},
+                     "tip.x": tip_end[0] * f, "tip.y": tip_end[1], "tip.z": tip_end[2]})
+    pd.DataFrame(rows).to_csv(path, index=False)
+    return path
+
+
+def test_a_tip_cascade_fmu_steps_as_its_python_block(tmp_path):
+    """The tracking cascade (plan interpolation, tip LQR with its conditional integral, flow
+    inversion) designed on reach_and_hold's plant for a plan that ends at its design point:
+    measurements around that point for 600 samples (through the plan and past its end); the
+    FMU's commands equal the block's to 1e-12 (most saturated, some not), its tip integral
+    too, which moves."""
+    scenario = load_scenario(SCENARIOS / "reach_and_hold.toml")
+    provisional = _cascade_plan(tmp_path / "first.csv", np.zeros(9), [0.0, 0.0, 0.7])
+    cascade = tip_cascade_block(scenario, "hold", {"plan": str(provisional)}, STEP).controller.cascade
+    x0 = cascade.x0
+    tip0 = np.asarray(cascade.tip_position(x0[:9])).ravel()
+    block = tip_cascade_block(scenario, "hold", {"plan": str(_cascade_plan(tmp_path / "plan.csv", x0[:9], tip0))},
+                              STEP)
+    path = block_fmu(block, block.input_units, ["1"] * 9, 0.0, sample=STEP)
+    assert validate_fmu(str(path)) == []
+    slave, references, _ = _slave(path)
+    block.initialize(0.0, 1.0)
+    scale = np.concatenate([np.full(9, 3e-4), np.full(9, 2e-3), np.full(9, 3e3), np.full(9, 0.03)])
+    noise = np.random.default_rng(1).normal(size=(600, x0.size)) * scale
+    saturated = 0
+    for k, u in enumerate(x0 + noise):
+        block.u[:] = u
+        block.update_outputs(k * STEP)
+        slave.setReal([references[n] for n in block.inputs], list(u))
+        assert np.allclose(slave.getReal([references[n] for n in block.outputs]), block.y,
+                           rtol=0.0, atol=1e-12), k
+        saturated += int(np.sum(np.abs(block.y) == 1.0))
+        block.step(k * STEP, STEP)
+        slave.doStep(k * STEP, STEP)
+    integral = block.controller.cascade.integral
+    assert np.max(np.abs(integral)) > 1e-6 and 0 < saturated < 600 * 9
+    assert np.allclose(slave.getReal([references[f"integral[{i}]"] for i in (1, 2, 3)]), integral,
+                       rtol=1e-12, atol=1e-18)
+
+
 def test_a_discrete_block_fmu_refuses_another_step_size():
     block = _discrete_blocks()[0]
     slave, _, _ = _slave(block_fmu(block, ["1", "1"], ["1"], 0.0, sample=STEP))
@@ -351,5 +405,38 @@ def test_reach_target_in_the_importers_equals_pamarm_jacobi(reach, importer):
     names = REACH_SIGNALS + (["loop.u[1]"] if importer == "libcosimpy" else [])
     result = run_ssp(importer, archive, 0.5, scenario.master["step"], names, SSP_PARAMETER_SET)
     assert np.abs(ours["valve1.spool_position"]).max() > 0.05   # the loop drives the valves
+    errors = _relative_errors(result, ours, names)
+    assert max(errors.values()) <= 1e-9, errors
+
+
+HOLD_SIGNALS = ["chamber1.p", "chamber5.p", "valve5.spool_position", "arm.q[5]", "arm.tip_position[1]",
+                "arm.tip_position[3]"]
+
+
+@pytest.fixture(scope="module")
+def hold(tmp_path_factory):
+    """reach_and_hold exported by `pamarm ssp` (its OCP solved first), then as a Jacobi run of
+    0.5 s from the plan written beside the archive: (archive, `pamarm run` frame, step)."""
+    folder = tmp_path_factory.mktemp("hold")
+    result = _pamarm_ssp(SCENARIOS / "reach_and_hold.toml", folder / "reach_and_hold.ssp")
+    assert result.returncode == 0, result.stderr
+    scenario = load_scenario(SCENARIOS / "reach_and_hold.toml").override({
+        "blocks.hold.plan": str(folder / "reach_and_hold_optimal.csv"), "master.stop_time": 0.5,
+        "master.algorithm": "jacobi", "master.output_interval": "1ms", "outputs.signals": ["*"]})
+    archive = export_ssp(scenario, fmu_paths(scenario), folder / "jacobi.ssp", warn=lambda m: None)
+    ours = run_scenario(scenario, folder / "run", plots=False, echo=lambda line: None)[0][1].frame
+    return archive, ours, scenario.master["step"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("importer", IMPORTERS)
+def test_reach_and_hold_in_the_importers_equals_pamarm_jacobi(hold, importer):
+    """The tip cascade as a discrete-time FMU (its plan, the optimal reach solved first by
+    `pamarm ssp`): reach_and_hold runs in the importers as `pamarm run` Jacobi runs it, to
+    1e-9 over 0.5 s (the cascade's commands too, as libcosim reports them)."""
+    archive, ours, step = hold
+    names = HOLD_SIGNALS + (["hold.u[1]", "hold.u[5]"] if importer == "libcosimpy" else [])
+    result = run_ssp(importer, archive, 0.5, step, names, SSP_PARAMETER_SET)
+    assert np.abs(ours["valve5.spool_position"]).max() > 0.05   # the cascade drives the valves
     errors = _relative_errors(result, ours, names)
     assert max(errors.values()) <= 1e-9, errors

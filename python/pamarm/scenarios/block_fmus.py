@@ -10,23 +10,26 @@ the block declares), which pamarm.fmu.build_component_fmu compiles like any comp
   Python block does, although the clock may read 0.1 - 1e-17.
 - sum, state_feedback and the compiled FunctionBlock laws (pressure_loop): stateless laws
   of their inputs, y = f(u).
-- pid and pressure_pid (pamarm.controllers.PressurePid in a ControllerBlock): discrete-time
-  laws advanced once per master step, x_next = f(x, u), y = g(x, u), exactly what the
-  Python block computes in step() and update_outputs(): a Co-Simulation-only FMU that takes
-  one update per doStep of its sample time, the master step (Component.sample; other step
-  sizes are an error status).
+- pid, pressure_pid (pamarm.controllers.PressurePid in a ControllerBlock) and tip_cascade
+  (a TrackingCascade: the plan at its own clock, the tip LQR with its conditional integral,
+  the flow inversion): discrete-time laws advanced once per master step, x_next = f(x, u),
+  y = g(x, u), what the Python block computes in step() and update_outputs(): a
+  Co-Simulation-only FMU that takes one update per doStep of its sample time, the master
+  step (Component.sample; other step sizes are an error status).
 Constants need no FMU: export_ssp binds their values to the inputs they drive.
-A block whose law is not written here (NO_FMU_FORM: tip_cascade, mpc) is refused by
-export_ssp naming the block and why.
+A block whose law is not written here (NO_FMU_FORM: mpc) is refused by export_ssp naming the
+block and why.
 """
 
 import math
 
 import casadi as ca
+import numpy as np
 
 from ..components.base import Component, Variable
 from ..controllers.block import ControllerBlock
 from ..controllers.discrete import PressurePid
+from ..controllers.feedforward import TrackingCascade
 from ..cosim.blocks import FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
 from ..errors import InputError
 from ..fmu.model_description import BASE_UNITS
@@ -36,10 +39,6 @@ TIME_RESOLUTION = 1e-9
 far above the clock's rounding (1e-12 s after 1e7 steps of 1 ms), far below any step."""
 
 NO_FMU_FORM = {
-    "tip_cascade": "a Python controller (pamarm.controllers.TrackingCascade: the plan's "
-                   "interpolation, the tip LQR with its conditional integral and the flow "
-                   "inversion) whose discrete law has no FMU form here (not written as "
-                   "CasADi Functions)",
     "mpc": "a nonlinear MPC (pamarm.controllers.RtiMpc) that solves a QP by Python code at "
            "every sample, which has no FMU form here",
 }
@@ -51,11 +50,11 @@ def block_component(block, input_units, output_units, start_time: float,
     """The Component of one block (pamarm.cosim.blocks or pamarm.controllers): its law as
     outputs_fn(x, u, p), inputs and outputs named as the block's ports with the given units
     (the block's own, or those of what it is connected to where it declares none). A
-    discrete-time block (Pid, a ControllerBlock of PressurePid) is sampled every `sample`
-    seconds (the master step; a ControllerBlock's own dt when not given).
+    discrete-time block (Pid, a ControllerBlock of PressurePid or TrackingCascade) is sampled
+    every `sample` seconds (the master step; a ControllerBlock's own dt when not given).
 
     Raises InputError naming the block when it has no FMU form (a class other than those of
-    the module docstring, such as a TrackingCascade) or a unit an FMU cannot declare.
+    the module docstring, such as an MpcBlock) or a unit an FMU cannot declare.
     """
     kind = type(block).__name__
     for port, unit in zip(block.inputs + block.outputs, list(input_units) + list(output_units)):
@@ -91,14 +90,17 @@ def block_component(block, input_units, output_units, start_time: float,
 
 
 def _discrete(block) -> bool:
-    """Whether the block is a discrete-time law this module writes (Pid, PressurePid)."""
+    """Whether the block is a discrete-time law this module writes (Pid, PressurePid,
+    TrackingCascade)."""
     return isinstance(block, Pid) or (isinstance(block, ControllerBlock)
-                                      and isinstance(block.controller, PressurePid))
+                                      and isinstance(block.controller, (PressurePid, TrackingCascade)))
 
 
 def _discrete_law(block, h: float, input_units):
     """(states, update(x, u) -> x_next, output(x, u) -> y) of a discrete-time block sampled
     every h seconds, as its Python step() and update_outputs() compute them."""
+    if isinstance(block, ControllerBlock) and isinstance(block.controller, TrackingCascade):
+        return _tracking_law(block, h)
     if isinstance(block, Pid):
         states = [Variable("integral", "1", "integral of the error (error unit times s)", 0.0),
                   Variable("filtered_error", input_units[0], "the derivative filter's error", 0.0),
@@ -134,6 +136,73 @@ def _discrete_law(block, h: float, input_units):
                                 filtered + alpha * (error - filtered), 1.0)
             return x_next, saturated
     return states, lambda x, u: law(x, u)[0], lambda x, u: law(x, u)[1]
+
+
+def _tracking_law(block, h: float):
+    """(states, update, output) of a ControllerBlock of a TrackingCascade (no reference
+    inputs: the plan has the tip), as TrackingCascade.command and .advance compute them: the
+    plan at the controller's clock (linear interpolation held past the ends, as np.interp;
+    rates held over each interval, zero after the plan), the tip LQR with its conditional
+    integral on the set points clipped to the gauge range, the flow inversion clipped to +-1."""
+    tracking = block.controller
+    cascade, plan, n = tracking.cascade, tracking.plan, tracking.n
+    if plan.tip is None:
+        raise InputError(f"blocks.{block.name}.plan", "no tip.x/y/z columns",
+                         "a plan with the tip (the block has no tip reference input)")
+    if abs(h - tracking.dt) > 1e-9 * tracking.dt:
+        raise InputError(f"blocks.{block.name} sample", h, f"the controller's sample time {tracking.dt} s")
+    layout, design = cascade.layout, cascade.design
+    states = ([Variable(f"integral[{k + 1}]", "1", f"integral of tip error {k + 1} (m s)", 0.0)
+               for k in range(3)]
+              + [Variable("clock", "1", "the controller's clock (s): the plan's time",
+                          float(tracking.start_time))])
+    K_x, K_z = ca.DM(design.state_gain), ca.DM(design.integral_gain)
+    q_plan = plan.q if plan.q is not None else np.tile(cascade.x0[layout.q], (plan.time.size, 1))
+    q_rates = plan.q_rates if plan.q_rates is not None else np.zeros_like(q_plan)
+
+    def references(t):
+        p_ff, q = _interpolated(t, plan.time, plan.pressures), _interpolated(t, plan.time, q_plan)
+        p_rate, q_rate = _held(t, plan.time, plan.pressure_rates), _held(t, plan.time, q_rates)
+        spool = (p_rate - ca.mtimes(ca.DM(tracking._pump), ca.vertcat(ca.DM.zeros(n), q_rate))) \
+            / ca.DM(tracking._gain)
+        return ca.vertcat(q, q_rate, p_ff, spool), p_ff, p_rate, _interpolated(t, plan.time, plan.tip)
+
+    def law(x, u):
+        z, t = x[:3], x[3]
+        x_ref, p_ff, v_ff, tip = references(t)
+        linear = ca.vertcat(u[layout.q], u[layout.qd], u[layout.p],
+                            cascade.inner.valve_flow(u) / ca.DM(cascade.mean_flow))
+        raw = p_ff - ca.mtimes(K_x, linear - x_ref) - ca.mtimes(K_z, z)
+        set_points = ca.fmin(ca.fmax(raw, cascade.lower), cascade.upper)
+        commands = _clamp(cascade.inner.law(u, set_points, v_ff), -cascade.inner.limit,
+                          cascade.inner.limit)
+        error = cascade.tip_position(u[layout.q]) - tip
+        pushing = -ca.mtimes(K_z, error)
+        winding = ca.logic_or(ca.logic_and(raw > cascade.upper, pushing > 0),
+                              ca.logic_and(raw < cascade.lower, pushing < 0))
+        x_next = ca.vertcat(ca.if_else(ca.mmax(winding) > 0, z, z + cascade.dt * error),
+                            t + tracking.dt)
+        return x_next, commands
+    return states, lambda x, u: law(x, u)[0], lambda x, u: law(x, u)[1]
+
+
+def _interpolated(t, times, values):
+    """np.interp of each column of values at t (slope (f1 - f0) / (t1 - t0) times t - t0 plus
+    f0 inside, the end rows held outside), as one choice per interval on t."""
+    value = ca.DM(values[-1])
+    for k in reversed(range(len(times) - 1)):
+        slope = (values[k + 1] - values[k]) / (times[k + 1] - times[k])
+        value = ca.if_else(t >= times[k + 1], value, ca.DM(slope) * (t - times[k]) + ca.DM(values[k]))
+    return ca.if_else(t < times[0], ca.DM(values[0]), value)
+
+
+def _held(t, times, rates):
+    """Feedforward._held: the rates of the interval holding t (the first before the plan),
+    zero from the plan's last time on."""
+    value = ca.DM.zeros(rates.shape[1])
+    for k in reversed(range(len(times) - 1)):
+        value = ca.if_else(t >= times[k + 1], value, ca.DM(rates[k]))
+    return value
 
 
 def _clamp(value, lower: float, upper: float):
@@ -186,7 +255,7 @@ def _input_law(block, u):
         return block.function(u)
     raise InputError(f"blocks.{block.name}", type(block).__name__,
                      "a block with an FMU form (step, ramp, table, csv, playback, sum, "
-                     "state_feedback, pressure_loop, pid, pressure_pid)")
+                     "state_feedback, pressure_loop, pid, pressure_pid, tip_cascade)")
 
 
 def block_fmu(block, input_units, output_units, start_time: float, fmi_version: int = 2,

@@ -70,6 +70,21 @@ def test_stage_jacobians_match_finite_differences(plant, pose, model):
         assert not np.any(R_q) and not np.any(R_v)      # the statics do not see the past
 
 
+def test_compiled_stages_equal_casadi(plant, pose):
+    """The generated C called on numpy buffers (pamarm.native.NativeFunction, column-major)
+    gives what CasADi's interpreter gives, for the default horizon the scenario uses."""
+    settings = MpcSettings()
+    N, n = settings.horizon, plant.n
+    rng = np.random.default_rng(5)
+    args = [pose.q[:, None] + 1e-4 * rng.standard_normal((n, N)), np.tile(pose.q[:, None], N),
+            0.01 * rng.standard_normal((n, N)), PRESSURES[:, None] + 1e3 * rng.random((n, N)), 0.03]
+    compiled = Prediction(plant, settings).stages(*args)
+    interpreted = Prediction(plant, settings, compiled=False).stages(*args)
+    for a, b in zip(compiled, interpreted):
+        assert a.shape == b.shape and np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+    assert len({float(np.abs(a).max()) for a in compiled}) == len(compiled)   # not one buffer
+
+
 def _rollout(mpc, q0, v0, P0, payload, references, iterations=8):
     """The exact nonlinear prediction of mpc.u: Newton on every stage constraint (the
     condensing's offsets at zero moves are the Newton step of the stacked constraints)."""

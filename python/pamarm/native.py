@@ -5,8 +5,10 @@ The compiled parts outside the FMUs (the co-simulation loop, the optimizer's poi
 live in the user's cache, <cache>/<part>/<name>_<hash>.so (pamarm.resources.cache_dir:
 $PAMARM_CACHE, else $XDG_CACHE_HOME/pamarm, else ~/.cache/pamarm). Concurrent builders each
 compile into a temporary file and rename it into place, so they never see a partial library.
+NativeFunction calls a compiled CasADi Function on numpy buffers through ctypes.
 """
 
+import ctypes
 import hashlib
 import os
 import subprocess
@@ -14,6 +16,7 @@ import tempfile
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from .errors import PamarmError
 from .resources import cache_dir
@@ -45,3 +48,37 @@ def generated_source(name: str, functions) -> str:
     for function in functions:
         generator.add(function)
     return generator.dump()
+
+
+class NativeFunction:
+    """A CasADi Function's generated C, compiled once (shared_library) and called through
+    ctypes on preallocated numpy buffers: CasADi's own call from Python converts every
+    argument and result to and from DM, which costs more than evaluating a mid-sized
+    Function (measured for the MPC's stage Function: 1.0 ms of conversions on a 1.2 ms call).
+    Inputs and outputs must be dense; results are column-major copies of the buffers."""
+
+    def __init__(self, function: ca.Function, part: str, flags=("-O1",)):
+        name = function.name()
+        for index in range(function.n_out()):
+            if not function.sparsity_out(index).is_dense():
+                raise PamarmError(f"{name}: output {function.name_out(index)} is not dense")
+        self.function = function
+        self.library = ctypes.CDLL(str(shared_library(name, generated_source(name, [function]), part, flags)))
+        self._evaluate = getattr(self.library, name)
+        self._evaluate.restype = ctypes.c_int
+        self.inputs = [np.zeros(function.size_in(i), order="F") for i in range(function.n_in())]
+        self.outputs = [np.zeros(function.size_out(i), order="F") for i in range(function.n_out())]
+        pointer = ctypes.POINTER(ctypes.c_double)
+        self._arg = (pointer * max(1, function.sz_arg()))(
+            *[a.ctypes.data_as(pointer) for a in self.inputs])
+        self._res = (pointer * max(1, function.sz_res()))(
+            *[r.ctypes.data_as(pointer) for r in self.outputs])
+        self._iw = (ctypes.c_longlong * max(1, function.sz_iw()))()
+        self._w = (ctypes.c_double * max(1, function.sz_w()))()
+
+    def __call__(self, *arguments) -> list:
+        for buffer, value in zip(self.inputs, arguments):
+            buffer.reshape(-1, order="F")[:] = np.ravel(value, order="F")
+        if self._evaluate(self._arg, self._res, self._iw, self._w, 0):
+            raise PamarmError(f"{self.function.name()}: the compiled function failed")
+        return [output.copy() for output in self.outputs]

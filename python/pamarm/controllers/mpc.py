@@ -39,7 +39,7 @@ from threadpoolctl import ThreadpoolController
 
 from ..arm.statics import P_MAX_GAUGE
 from ..errors import InputError, require_integer, require_nonnegative, require_positive
-from ..native import generated_source, shared_library
+from ..native import NativeFunction
 from ..plant import ActuatedArm
 from ..units import P_ATM
 from .box_qp import solve_box_qp
@@ -131,7 +131,9 @@ def move_blocks(horizon: int, moves: int) -> list:
 
 
 class Prediction:
-    """The prediction model's stage Functions, mapped over the horizon and compiled to C.
+    """The prediction model's stage Functions, mapped over the horizon, compiled to C and
+    called on numpy buffers (pamarm.native.NativeFunction; compiled=False: CasADi's
+    interpreter).
 
     stage(q+, q, v, P+, m) -> R, dR/dq+, dR/dq, dR/dv, dR/dP+ (diagonal, as a vector),
     tip(q+), dtip/dq+; estimate(q, v, a, P) -> (r_0, g_m) of the payload estimate.
@@ -153,7 +155,7 @@ class Prediction:
             v_next = (q_next - q) / dt
             R = model.residual(ca.vertcat(q_next, v_next), ca.vertcat(P, m), (v_next - v) / dt)
         tip = model.tip_position(q_next)
-        stage = ca.Function("mpc_stage", [q_next, q, v, P, m],
+        stage = ca.Function(f"mpc_stage_{self.settings.model}", [q_next, q, v, P, m],
                             [R, ca.jacobian(R, q_next), ca.jacobian(R, q), ca.jacobian(R, v),
                              ca.diag(ca.jacobian(R, P)), tip, ca.jacobian(tip, q_next)],
                             {"cse": True})
@@ -165,19 +167,17 @@ class Prediction:
             ca.jacobian(r, m), m, 0.0)], {"cse": True})
         functions = [horizon, estimate]
         if self.compiled:
-            name = f"mpc_{self.settings.model}_{self.settings.horizon}"
-            library = shared_library(name, generated_source(name, functions), "controllers", ("-O1",))
-            functions = [ca.external(f.name(), str(library)) for f in functions]
-        return functions
+            return [NativeFunction(f, "controllers") for f in functions]
+        return [lambda *args, f=f: [np.asarray(out) for out in f(*args)] for f in functions]
 
     def stages(self, q_next, q, v, P, m):
         """Stage values over the horizon; arguments (n, N) arrays (P gauge Pa), m in kg.
         Returns R (n, N), R_q+ (n, n N), R_q, R_v, R_P (n, N), tip (3, N), J_tip (3, n N)."""
-        return [np.asarray(out) for out in self.functions[0](q_next, q, v, P, m)]
+        return self.functions[0](q_next, q, v, P, m)
 
     def payload_residual(self, q, v, a, P):
         r0, g_m = self.functions[1](q, v, a, P)
-        return np.asarray(r0).ravel(), np.asarray(g_m).ravel()
+        return r0.ravel(), g_m.ravel()
 
 
 class RtiMpc:

@@ -150,6 +150,18 @@ def test_box_qp_matches_qpoases_and_kkt():
     assert np.all(gradient[result.x <= lower] >= -1e-8) and np.all(gradient[result.x >= upper] <= 1e-8)
 
 
+def test_circle_target_runs_round_its_circle_once_per_period():
+    circle = CircleTarget((0.01, -0.02, 0.84), 0.05, 4.0, phase=0.3)
+    times = np.linspace(0.0, 8.0, 33)
+    positions = circle.positions(times)
+    assert np.allclose(np.linalg.norm(positions[:, :2] - [0.01, -0.02], axis=1), 0.05)
+    assert np.allclose(positions[:, 2], 0.84)
+    assert np.allclose(circle.positions(times + 4.0), positions)
+    assert np.allclose(circle.position(1.0), [0.01 + 0.05 * np.cos(np.pi / 2 + 0.3),
+                                              -0.02 + 0.05 * np.sin(np.pi / 2 + 0.3), 0.84])
+    assert np.allclose(CircleTarget((0, 0, 0.8), 0.0, 1.0).positions([0.0, 0.3]), [[0, 0, 0.8]] * 2)
+
+
 def test_move_blocks_start_short_and_cover_the_horizon():
     assert move_blocks(15, 5) == [0, 1, 2, 5, 10]
     assert move_blocks(4, 4) == [0, 1, 2, 3]

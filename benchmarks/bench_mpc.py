@@ -4,8 +4,9 @@
 Prints the tip tracking error after the first lap (from 4 s: RMS, max, mean; at the MPC's
 20 ms samples, from the block's report, and at every 10 ms output row against the circle),
 the error in the second after the payload step and in the last lap, the MPC's solve time
-per sample (median, 99th percentile, max over every sample of the run) and the machine's
-load. With --compare it also runs the quasi-static prediction model and qpOASES in place of
+per sample (median, 99th percentile, max over every sample of the run; wall clock, and
+the thread's CPU time, which the other processes of a loaded machine do not inflate) and
+the machine's load. With --compare it also runs the quasi-static prediction model and qpOASES in place of
 the box QP (the choices the defaults were measured against). Goals (issue 15): RMS < 2 mm,
 median < 10 ms, 99th percentile < 20 ms. Prints figures; no limits.
 Run: .venv/bin/python benchmarks/bench_mpc.py [--compare]
@@ -68,8 +69,10 @@ def show(label: str, figures: dict) -> None:
           f"first second after the payload step RMS {r2 * 1e3:.3f} mm, max {m2 * 1e3:.3f} mm; "
           f"last lap RMS {r3 * 1e3:.3f} mm, max {m3 * 1e3:.3f} mm")
     print(f"  MPC step over {timing['samples']} samples: median {timing['median_s'] * 1e3:.2f} ms, "
-          f"99th percentile {timing['p99_s'] * 1e3:.2f} ms, max {timing['max_s'] * 1e3:.1f} ms; "
-          f"payload estimate {report['payload_estimate_kg'] * 1e3:.1f} g (true 100 g)")
+          f"99th percentile {timing['p99_s'] * 1e3:.2f} ms, max {timing['max_s'] * 1e3:.1f} ms "
+          f"(wall clock); CPU time median {timing['cpu_median_s'] * 1e3:.2f} ms, 99th percentile "
+          f"{timing['cpu_p99_s'] * 1e3:.2f} ms")
+    print(f"  payload estimate {report['payload_estimate_kg'] * 1e3:.1f} g (true 100 g)")
 
 
 def main():

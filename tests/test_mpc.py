@@ -244,6 +244,8 @@ def test_mpc_tracks_the_circle_and_recovers_from_a_payload_step(tmp_path):
     assert report["tracking"]["samples"] == 81 and report["tracking"]["from_s"] == 1.0
     assert report["tracking"]["max_m"] == pytest.approx(worst(1.0, 2.61), rel=1e-6)
     assert report["payload_estimate_kg"] == pytest.approx(0.1, rel=0.05)
-    assert report["solve_time"]["samples"] == 131
+    timing = report["solve_time"]
+    assert timing["samples"] == 131
+    assert 0.0 < timing["cpu_median_s"] <= timing["median_s"] * 1.01    # one thread's CPU time
     assert np.all(frame["mpc.p_set[1]"].between(0.0, 621e3))
     assert np.all(frame.filter(like="chamber").filter(like="p_gauge").to_numpy() > -P_ATM)

@@ -184,7 +184,8 @@ class RtiMpc:
     """The real-time-iteration MPC: `solve(time, x)` gives the set points (gauge Pa) for the
     measured plant state x = [q; qd; p (absolute Pa); ...] at `time`, tracking `target`
     (anything with positions(times) -> (k, 3) m); `advance()` shifts the solution one sample.
-    Solve times (s) and the tracking error at each sample are kept for report()."""
+    Solve times (s, wall clock and the thread's CPU time) and the tracking error at each
+    sample are kept for report()."""
 
     def __init__(self, plant: ActuatedArm, target, settings: MpcSettings = MpcSettings(),
                  compiled: bool = True):
@@ -228,7 +229,7 @@ class RtiMpc:
         self.applied = None    # set points applied at the previous sample
         self.payload = 0.0
         self.previous_velocity = None
-        self.solve_times, self.errors, self.times = [], [], []
+        self.solve_times, self.cpu_times, self.errors, self.times = [], [], [], []
         self.qp_iterations = []
 
     @cached_property
@@ -261,10 +262,11 @@ class RtiMpc:
     def solve(self, time: float, x) -> np.ndarray:
         """One sample: estimate the payload, take one SQP step (initial_iterations at the
         first sample), keep the solution; returns the set points to apply now (gauge Pa)."""
-        started = clock.perf_counter()
+        started, cpu = clock.perf_counter(), clock.thread_time()
         with _blas().limit(limits=1, user_api="blas"):
             command = self._solve(time, x)
         self.solve_times.append(clock.perf_counter() - started)
+        self.cpu_times.append(clock.thread_time() - cpu)
         return command
 
     def _solve(self, time: float, x) -> np.ndarray:
@@ -365,7 +367,7 @@ class RtiMpc:
 
     def restore_state(self, token):
         solution, self.payload, self.previous_velocity, samples = token
-        for record in (self.times, self.errors, self.solve_times):
+        for record in (self.times, self.errors, self.solve_times, self.cpu_times):
             del record[samples:]
         if solution is None:
             self.u = self.q = self.applied = None
@@ -374,8 +376,9 @@ class RtiMpc:
 
     def report(self, tracking_from: float = 0.0) -> dict:
         """Tracking error at the samples from `tracking_from` (s) on: RMS, max and mean (m);
-        solve times of every sample (s): median, 99th percentile, max; the final payload
-        estimate (kg)."""
+        solve times of every sample (s): wall-clock median, 99th percentile, max, and the
+        thread's CPU time (median, 99th percentile: what the solve costs without the other
+        processes of a loaded machine); the final payload estimate (kg)."""
         times, errors = np.array(self.times), np.array(self.errors)
         counted = errors[times >= tracking_from - 1e-12]
         solve = np.array(self.solve_times)
@@ -383,10 +386,12 @@ class RtiMpc:
         if counted.size:
             tracking.update(rms_m=float(np.sqrt(np.mean(counted ** 2))), max_m=float(counted.max()),
                             mean_m=float(counted.mean()))
+        cpu = np.array(self.cpu_times)
         timing = {"samples": int(solve.size)}
         if solve.size:
             timing.update(median_s=float(np.median(solve)), p99_s=float(np.percentile(solve, 99)),
-                          max_s=float(solve.max()))
+                          max_s=float(solve.max()), cpu_median_s=float(np.median(cpu)),
+                          cpu_p99_s=float(np.percentile(cpu, 99)))
         return {"tracking": tracking, "solve_time": timing, "payload_estimate_kg": float(self.payload),
                 "model": self.settings.model, "horizon": self.settings.horizon,
                 "qp_solver": self.settings.qp_solver}

@@ -213,7 +213,9 @@ def format_block_report(name: str, report: dict) -> str:
         text += f"no sample from {tracking['from_s']:g} s to count the tracking error on; "
     if timing["samples"]:
         text += (f"solve time median {timing['median_s'] * 1e3:.3g} ms, 99th percentile "
-                 f"{timing['p99_s'] * 1e3:.3g} ms, max {timing['max_s'] * 1e3:.3g} ms; ")
+                 f"{timing['p99_s'] * 1e3:.3g} ms, max {timing['max_s'] * 1e3:.3g} ms (CPU: "
+                 f"median {timing['cpu_median_s'] * 1e3:.3g} ms, 99th percentile "
+                 f"{timing['cpu_p99_s'] * 1e3:.3g} ms); ")
     return text + f"payload estimate {report['payload_estimate_kg'] * 1e3:.4g} g"
 
 

@@ -3,6 +3,13 @@
 from .export import concatenate, plot_trajectory, write_commands, write_frame
 from ..arm.dynamics import DEFAULT_DAMPING
 from .ocp import OBJECTIVES, OptimalTrajectory, ReachProblem, ReachTarget
+from .quasistatic import QuasiStaticReach, equilibrium_residual, pressure_loop_step
 
-__all__ = ["DEFAULT_DAMPING", "OBJECTIVES", "OptimalTrajectory", "ReachProblem", "ReachTarget",
-           "concatenate", "plot_trajectory", "write_commands", "write_frame"]
+FORMULATIONS = {"collocation": ReachProblem, "quasi-static": QuasiStaticReach}
+"""The reach NLPs by name (a scenario's optimization.formulation, `pamarm optimize
+--formulation`): both take (plant, intervals, compiled=, progress=) and solve ReachTargets."""
+
+__all__ = ["DEFAULT_DAMPING", "FORMULATIONS", "OBJECTIVES", "OptimalTrajectory",
+           "QuasiStaticReach", "ReachProblem", "ReachTarget", "concatenate",
+           "equilibrium_residual", "plot_trajectory", "pressure_loop_step", "write_commands",
+           "write_frame"]

@@ -89,7 +89,46 @@ def point_derivatives(model, scales, acceleration_scale: float = 1.0,
     return PointDerivatives(*functions, jac.sparsity(), hess.sparsity())
 
 
-def _compiled(functions):
+def equilibrium_derivatives(plant, q_scale: float, p_scale: float,
+                            compiled: bool = False) -> PointDerivatives:
+    """The static balance's point Functions (pamarm.optimize.quasistatic): w = [q / q_scale;
+    p / p_scale] (absolute pressures), r = G(q) + F(L0 + q, p - P_ATM) in N (Seed Eqs.
+    5.21-5.22, the plant's payload), its Jacobian and the exact Hessian of lam . r (gravity,
+    ossicles and PAM forces only: small, no inertia)."""
+    n = plant.n
+    w = ca.SX.sym("w", 2 * n)
+    q, p = q_scale * w[:n], p_scale * w[n:]
+    model = plant.model
+    residual = model.gravity(q, plant.payload) + model.pam_forces(q, p - P_ATM)
+    lam = ca.SX.sym("lam", n)
+    jac = ca.jacobian(residual, w)
+    hess = ca.triu(ca.hessian(ca.dot(lam, residual), w)[0])
+    functions = [ca.Function("equilibrium_residual", [w], [residual], ["w"], ["r"],
+                             {"cse": True}),
+                 ca.Function("jac_equilibrium_residual", [w, ca.SX.sym("out_r", n)], [jac],
+                             ["w", "out_r"], ["jac_r_w"], {"cse": True}),
+                 ca.Function("equilibrium_residual_hess", [w, lam], [hess], ["w", "lam"],
+                             ["H"], {"cse": True})]
+    if compiled:
+        functions = _compiled(functions, "equilibrium_point")
+    return PointDerivatives(*functions, jac.sparsity(), hess.sparsity())
+
+
+def _compiled(functions, name="pam_point"):
     """The Functions from one shared library, generated and compiled (gcc -O1) on a cache miss."""
-    library = shared_library("pam_point", generated_source("pam_point", functions), "optimize", ("-O1",))
+    library = shared_library(name, generated_source(name, functions), "optimize", ("-O1",))
     return [ca.external(f.name(), str(library)) for f in functions]
+
+
+def scatter_blocks(sparsity, values, count, row_of, column_of, shape):
+    """`count` point blocks of one sparsity (their nonzeros stacked in `values`, as a
+    mapped point Function returns them) placed in an NLP-size sparse MX: block k's entry
+    (i, j) goes to (row_of(k, i), column_of(k, j)). How the point Jacobians and Hessians
+    reach IPOPT's jac_g and hess_lag."""
+    rows, cols = (np.array(v) for v in sparsity.get_triplet())
+    big_rows = np.concatenate([row_of(k, rows) for k in range(count)])
+    big_cols = np.concatenate([column_of(k, cols) for k in range(count)])
+    order = ca.DM.triplet(big_rows.tolist(), big_cols.tolist(),
+                          ca.DM(np.arange(big_rows.size, dtype=float)), *shape)
+    permutation = np.asarray(order.nonzeros(), dtype=int)
+    return ca.MX(order.sparsity(), values.nz[permutation.tolist()])

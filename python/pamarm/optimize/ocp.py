@@ -33,7 +33,7 @@ from ..pam.metrics import free_length
 from ..plant import ActuatedArm, StateLayout
 from ..units import P_ATM
 from .collocation import radau_scheme
-from .derivatives import HESSIANS, point_derivatives
+from .derivatives import HESSIANS, point_derivatives, scatter_blocks
 
 OBJECTIVES = ("effort", "air", "time")
 CONTROLS = ("setpoint", "valve")
@@ -58,6 +58,30 @@ _WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-7,
 PROGRESS_ITERATIONS = 10
 """IPOPT iterations between two calls of a ReachProblem's `progress` (a second or two of a
 cold reach of the three-section arm)."""
+
+
+def smooth_step(fraction):
+    """(b, db/dt, d2b/dt2) of the quintic smooth step b = 10 t^3 - 15 t^4 + 6 t^5 on
+    t in [0, 1]: zero rate and acceleration at both ends (the initial guesses' blend)."""
+    rest = 1.0 - fraction
+    return (fraction ** 3 * (10.0 - 15.0 * fraction + 6.0 * fraction ** 2),
+            30.0 * (fraction * rest) ** 2, 60.0 * fraction * rest * (rest - fraction))
+
+
+def quasi_static_path(plant, q0, start, statics):
+    """q(b) along the pressure blend b in [0, 1] from the gauge pressures `start` (at the
+    equilibrium q0) to the statics', as a cubic spline through equilibria (Newton, each
+    from the previous one): the initial guesses of both reach formulations."""
+    balance = static_balance(plant.model)
+    end = statics.pressures
+    fractions = np.linspace(0.0, 1.0, _GUESS_SAMPLES)
+    poses = [np.asarray(q0, dtype=float)]
+    for fraction in fractions[1:-1]:
+        q, converged, _, _ = balance.solve(start + fraction * (end - start), plant.payload,
+                                           poses[-1])
+        poses.append(q if converged else poses[0] + fraction * (statics.q - poses[0]))
+    poses.append(statics.q)
+    return CubicSpline(fractions, np.array(poses), axis=0)
 
 
 class _IterationCounter(ca.Callback):
@@ -373,18 +397,6 @@ class ReachProblem:
         self._coupled = None
         self.air = ca.Function("air", [self._nlp["x"], self._nlp["p"]], [air])
 
-    def _scatter(self, sparsity, values, row_of, column_of, shape):
-        """The K point blocks (sparsity, nonzeros stacked in `values`) placed in an NLP-size
-        sparse MX: block k's (i, j) goes to (row_of(k, i), column_of(k, j))."""
-        rows, cols = (np.array(v) for v in sparsity.get_triplet())
-        K = self.intervals * self.degree
-        big_rows = np.concatenate([row_of(k, rows) for k in range(K)])
-        big_cols = np.concatenate([column_of(k, cols) for k in range(K)])
-        order = ca.DM.triplet(big_rows.tolist(), big_cols.tolist(),
-                              ca.DM(np.arange(big_rows.size, dtype=float)), *shape)
-        permutation = np.asarray(order.nonzeros(), dtype=int)
-        return ca.MX(order.sparsity(), values.nz[permutation.tolist()])
-
     def _collocation_states(self, Z, ZI):
         """All collocation states, interval by interval: the interior ones, then the next
         node (Radau IIA ends on the interval's end, so no continuity constraint is needed)."""
@@ -411,9 +423,9 @@ class ReachProblem:
         """jac_g: CasADi's Jacobian of the cheap rows plus the point Jacobians of the residual."""
         n, K = self.n, self.intervals * self.degree
         blocks = self.derivatives.jacobian.map(K)(W, ca.MX(n, K))
-        scattered = self._scatter(self.derivatives.jacobian_sparsity, blocks,
-                                  lambda k, i: residual_row + k * n + i, self._point_column,
-                                  (g.numel(), x.numel()))
+        scattered = scatter_blocks(self.derivatives.jacobian_sparsity, blocks, K,
+                                   lambda k, i: residual_row + k * n + i, self._point_column,
+                                   (g.numel(), x.numel()))
         cheap = ca.Function("cheap_jac_g", [x, p], [ca.jacobian(g_other, x)]).expand()
         return ca.Function("reach_jac_g", [x, p], [g, cheap(x, p) + scattered],
                            ["x", "p"], ["g", "jac_g_x"])
@@ -424,9 +436,9 @@ class ReachProblem:
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g_other.numel())
         multipliers = ca.reshape(lam_g[residual_row:residual_row + n * K], n, K)
         blocks = self.derivatives.hessian.map(K)(W, multipliers)
-        scattered = self._scatter(self.derivatives.hessian_sparsity, blocks,
-                                  self._point_column, self._point_column,
-                                  (x.numel(), x.numel()))
+        scattered = scatter_blocks(self.derivatives.hessian_sparsity, blocks, K,
+                                   self._point_column, self._point_column,
+                                   (x.numel(), x.numel()))
         lagrangian = lam_f * objective + ca.dot(lam_g, g_other)
         cheap = ca.Function("cheap_hess_lag", [x, p, lam_f, lam_g],
                             [ca.triu(ca.hessian(lagrangian, x)[0])]).expand()
@@ -480,22 +492,6 @@ class ReachProblem:
             parts.append(np.zeros(n))
         return np.concatenate(parts)
 
-    def _quasi_static_path(self, x0, statics):
-        """q(b) along the pressure blend b in [0, 1] from x0's pressures to the statics',
-        as a cubic spline through equilibria (Newton, each from the previous one)."""
-        layout = self.layout
-        balance = static_balance(self.plant.model)
-        start, end = x0[layout.p] - P_ATM, statics.pressures
-        fractions = np.linspace(0.0, 1.0, _GUESS_SAMPLES)
-        q0 = x0[layout.q]
-        poses = [q0]
-        for fraction in fractions[1:-1]:
-            q, converged, _, _ = balance.solve(start + fraction * (end - start),
-                                               self.plant.payload, poses[-1])
-            poses.append(q if converged else q0 + fraction * (statics.q - q0))
-        poses.append(statics.q)
-        return CubicSpline(fractions, np.array(poses), axis=0)
-
     def initial_guess(self, x0, statics, duration):
         """The quasi-static reach: pressures blended from x0's to the inverse statics' by a
         smooth step b(t) (zero rate and acceleration at both ends), q(t) the equilibrium at those pressures, qd and accelerations its
@@ -503,15 +499,13 @@ class ReachProblem:
         n, d, N, layout = self.n, self.degree, self.intervals, self.layout
         tau = radau_scheme(d)[0]
         x_end = self._final_state(statics)
-        path = self._quasi_static_path(x0, statics)
+        path = quasi_static_path(self.plant, x0[layout.q], x0[layout.p] - P_ATM, statics)
         slope, curvature = path.derivative(1), path.derivative(2)
 
         def at(fraction):
             """(state, accelerations) at time fraction * duration."""
-            rest = 1.0 - fraction
-            blend = fraction ** 3 * (10.0 - 15.0 * fraction + 6.0 * fraction ** 2)
-            rate = 30.0 * (fraction * rest) ** 2 / duration
-            rate_of_rate = 60.0 * fraction * rest * (rest - fraction) / duration ** 2
+            blend, rate, rate_of_rate = smooth_step(fraction)
+            rate, rate_of_rate = rate / duration, rate_of_rate / duration ** 2
             state = x0 + blend * (x_end - x0)
             state[layout.q] = path(blend)
             state[layout.qd] = slope(blend) * rate

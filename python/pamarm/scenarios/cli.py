@@ -8,6 +8,7 @@ the parser is built, so that `pamarm --help` answers at once.
 from pathlib import Path
 
 from ..errors import InputError, PamarmError
+from .spec import FORMULATIONS
 
 
 def _indices(text: str, count: int) -> list:
@@ -83,7 +84,8 @@ def _optimize(args) -> int:
     targets = len(scenario.optimization["targets"]) if scenario.optimization else 0
     try:
         plan = optimize_scenario(scenario, args.out, args.intervals,
-                                 progress=progress_printer(targets))
+                                 progress=progress_printer(targets),
+                                 formulation=args.formulation)
     finally:
         end_progress()
     result = {"csv": str(plan.csv), "png": str(plan.png),
@@ -122,5 +124,8 @@ def register(subparsers) -> None:
     optimize.add_argument("--out", default="results", help="output folder (default results/)")
     optimize.add_argument("--intervals", type=int, default=None,
                           help="collocation intervals (default: the scenario's, else 50)")
+    optimize.add_argument("--formulation", choices=FORMULATIONS, default=None,
+                          help="collocation (the full plant) or quasi-static (the slow "
+                               "mechanics; default: the scenario's, else collocation)")
     optimize.add_argument("--json", action="store_true", help="print the result as JSON")
     optimize.set_defaults(run=_optimize)

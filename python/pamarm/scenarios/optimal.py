@@ -3,7 +3,8 @@
 blocks that ask for "@optimal" at it. This is what `pamarm optimize` and the main job do.
 
 The optimizer receives the Scenario object, never its path, so that variants and overrides
-(the arm's build keys, optimization.intervals) reach the solve as they reach the FMUs.
+(the arm's build keys, optimization.intervals and formulation) reach the solve as they
+reach the FMUs.
 """
 
 from dataclasses import dataclass
@@ -27,22 +28,28 @@ class OptimalPlan:
 
 
 def reach_problem(scenario: Scenario, intervals: int | None = None, compiled: bool = True,
-                  progress=None):
-    """The ReachProblem of the scenario: its plant and optimization.intervals (or
-    `intervals`), built after its targets passed checks.check_optimization. `progress` is
-    called with None as the NLP is built, then goes to ReachProblem (called with the IPOPT
-    iterations of a solve)."""
-    from ..optimize import ReachProblem
+                  progress=None, formulation: str | None = None):
+    """The reach NLP of the scenario: its plant, optimization.intervals (or `intervals`) and
+    optimization.formulation (or `formulation`: "collocation", a ReachProblem, or
+    "quasi-static", a QuasiStaticReach), built after its targets passed
+    checks.check_optimization. `progress` is called with None as the NLP is built, then
+    goes to ReachProblem (called with the IPOPT iterations of a solve)."""
+    from ..errors import InputError
+    from ..optimize import FORMULATIONS
 
     plant = check_optimization(scenario)
     chosen = intervals if intervals is not None else scenario.optimization["intervals"]
+    kind = formulation if formulation is not None else scenario.optimization["formulation"]
+    if kind not in FORMULATIONS:
+        raise InputError("formulation", kind, f"one of {list(FORMULATIONS)}")
     if progress is not None:
         progress(None)
-    return ReachProblem(plant, chosen, compiled=compiled, progress=progress)
+    return FORMULATIONS[kind](plant, chosen, compiled=compiled, progress=progress)
 
 
 def optimize_scenario(scenario: Scenario, out_dir, intervals: int | None = None,
-                      compiled: bool = True, progress=None) -> OptimalPlan:
+                      compiled: bool = True, progress=None,
+                      formulation: str | None = None) -> OptimalPlan:
     """Solve the scenario's targets in turn, each from the end of the previous one (the
     first from the hanging arm); write <name>_optimal.csv and .png into out_dir.
 
@@ -55,7 +62,7 @@ def optimize_scenario(scenario: Scenario, out_dir, intervals: int | None = None,
 
     current = [1]
     counter = None if progress is None else (lambda iterations: progress(current[0], iterations))
-    problem = reach_problem(scenario, intervals, compiled, counter)
+    problem = reach_problem(scenario, intervals, compiled, counter, formulation)
     trajectories, start, x0 = [], 0.0, None
     for number, target in enumerate(scenario.optimization["targets"], 1):
         current[0] = number

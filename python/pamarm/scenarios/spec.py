@@ -482,6 +482,13 @@ def _parse_plots(source, items):
 DEFAULT_INTERVALS = 50
 """Collocation intervals of a reach when optimization.intervals is not given."""
 
+FORMULATIONS = ("collocation", "quasi-static")
+"""The reach formulations of pamarm.optimize (optimize.FORMULATIONS): Radau collocation on
+the full plant, or the plan on the arm's slow mechanics (docs/optimize.md)."""
+
+DEFAULT_FORMULATION = "collocation"
+"""What benchmarks/bench_optimize.py picks for the 2 s reaches (docs/optimize.md)."""
+
 
 def _parse_optimization(source, table):
     """The [optimization] table: targets in time order (time in s, tip_position in m or
@@ -489,7 +496,7 @@ def _parse_optimization(source, table):
     if table is None:
         return None
     table = _table(source, "optimization", table)
-    _check_keys(source, "optimization.", table, {"targets", "intervals"})
+    _check_keys(source, "optimization.", table, {"targets", "intervals", "formulation"})
     targets = table.get("targets")
     if not isinstance(targets, list) or not targets:
         raise ScenarioError(source, "optimization.targets", targets, "a non-empty array of target tables")
@@ -515,7 +522,11 @@ def _parse_optimization(source, table):
                                 "targets at distinct times")
     intervals = _checked(source, require_integer, "optimization.intervals",
                          table.get("intervals", DEFAULT_INTERVALS), 2)
-    return {"targets": parsed, "intervals": intervals}
+    formulation = table.get("formulation", DEFAULT_FORMULATION)
+    if formulation not in FORMULATIONS:
+        raise ScenarioError(source, "optimization.formulation", formulation,
+                            f"one of {list(FORMULATIONS)}")
+    return {"targets": parsed, "intervals": intervals, "formulation": formulation}
 
 
 def _tip_position(source, key, position) -> list:

@@ -35,9 +35,10 @@ def reach_problem(scenario: Scenario, intervals: int | None = None, compiled: bo
     checks.check_optimization. `progress` is called with None as the NLP is built, then
     goes to ReachProblem (called with the IPOPT iterations of a solve)."""
     from ..errors import InputError
-    from ..optimize import FORMULATIONS
 
-    plant = check_optimization(scenario)
+    plant = check_optimization(scenario)     # before the optimizer (casadi, scipy, pandas)
+    from ..optimize import FORMULATIONS      # is imported: a refusal costs under a second
+
     chosen = intervals if intervals is not None else scenario.optimization["intervals"]
     kind = formulation if formulation is not None else scenario.optimization["formulation"]
     if kind not in FORMULATIONS:
@@ -58,11 +59,11 @@ def optimize_scenario(scenario: Scenario, out_dir, intervals: int | None = None,
     called as progress(target number from 1, its IPOPT iterations so far) every
     PROGRESS_ITERATIONS iterations (iterations None while the NLP is built).
     """
-    from ..optimize import ReachTarget, concatenate, plot_trajectory, write_frame
-
     current = [1]
     counter = None if progress is None else (lambda iterations: progress(current[0], iterations))
     problem = reach_problem(scenario, intervals, compiled, counter, formulation)
+    from ..optimize import ReachTarget, concatenate, plot_trajectory, write_frame
+
     trajectories, start, x0 = [], 0.0, None
     for number, target in enumerate(scenario.optimization["targets"], 1):
         current[0] = number

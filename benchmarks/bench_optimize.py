@@ -1,10 +1,19 @@
-"""Reach OCP speed: solve time and IPOPT iterations vs intervals (cold and warm), the
-Hessian and degree levers, the same over five reaches per Hessian mode, the
-re-integration error of each degree, and inverse statics per pose, for the seed's
-three-section arm.
+"""Reach OCP speed and playback over a spread of targets (issue 15), per formulation:
+convergence, cold solve median and max, warm (targets moved 5 mm) median, and the plan
+played on the full dynamic plant (CVODES on ActuatedArm.setpoint_ode of the arm FMU's
+ArmBuild, set points held per interval, then held 1 s as in scenarios/reach_target.toml):
+tip at the end of the hold ("rest") and along the path against the plan, median and max.
+The targets (fixed seed) are equilibria of random pressures on the FMU's arm, so all are
+reachable: near the hanging tip, mid, large, the far side (proximal and distal sections
+bent against each other) and the boundary (a PAM at 621 kPa).
 
-Run: .venv/bin/python benchmarks/bench_optimize.py [--intervals 20 50 100] [--degree 2]
-     [--levers] [--reaches] [--accuracy]
+Also (collocation only, the bench reach and five reaches of earlier passes): solve time and
+IPOPT iterations vs intervals, the Hessian and degree levers, the re-integration error of
+each degree, and inverse statics per pose.
+
+Run: .venv/bin/python benchmarks/bench_optimize.py [--formulation collocation quasi-static]
+     [--duration 2] [--targets 20] [--intervals 20 50 100] [--degree 2] [--levers]
+     [--reaches] [--accuracy]
 """
 
 import argparse
@@ -12,11 +21,12 @@ import time
 
 import numpy as np
 
+from pamarm.arm.build import ArmBuild
 from pamarm.arm.description import default_arm
 from pamarm.arm.dynamics import ArmModel
-from pamarm.arm.statics import inverse_statics
+from pamarm.arm.statics import P_MAX_GAUGE, forward_statics, inverse_statics
 from pamarm.errors import NoSolutionError
-from pamarm.optimize import DEFAULT_DAMPING, ReachProblem, ReachTarget
+from pamarm.optimize import DEFAULT_DAMPING, FORMULATIONS, ReachProblem, ReachTarget
 from pamarm.plant import ActuatedArm
 
 OFFSET = np.array([0.03, 0.01, -0.03])
@@ -29,6 +39,110 @@ REACHES = {"bench": OFFSET, "sideways": np.array([-0.04, 0.02, -0.02]),
            "up": np.array([0.0, -0.03, -0.04]), "near": np.array([0.01, 0.0, -0.005])}
 """Tip offsets from the hanging tip of the --reaches table (plus the main job's target):
 cold iteration counts move by tens from one reach to the next."""
+
+
+SEED = 15
+"""The target set's random seed."""
+
+HOLD_SECONDS = 1.0
+"""The hold after the reach before the tip counts as at rest (reach_target.toml: 2 s + 1 s)."""
+
+
+KINDS = {"near": (0.02, 0.1), "mid": (0.05, 0.25), "large": (0.2, 0.6),
+         "far side": (0.1, 0.4), "boundary": (0.05, 0.25)}
+"""Target kinds in turn and their gauge pressure range (fractions of 621 kPa)."""
+
+
+PLAYBACK_TOLERANCES = {"rtol": 1e-8, "atol": 1e-10}
+"""CVODES tolerances of the playback: micrometres on the tip, a few times faster than the
+plant's defaults."""
+
+
+def spread_targets(plant, count, seed=SEED):
+    """`count` reachable tips (m) with their kind, the KINDS in turn: equilibria (forward
+    statics) of random gauge pressures on one or two PAMs per section; "far side": the
+    proximal section bent against the distal ones; "boundary": a PAM at 621 kPa."""
+    rng = np.random.default_rng(seed)
+    sections = plant.n // 3
+    targets = []
+    while len(targets) < count:
+        kind = list(KINDS)[len(targets) % len(KINDS)]
+        low, high = KINDS[kind]
+        pressures = np.zeros(plant.n)
+        first = int(rng.integers(3))
+        for i in range(sections):
+            pams = rng.choice(3, size=int(rng.integers(1, 3)), replace=False)
+            if kind == "far side":
+                pams = [first] if i == 0 else [(first + 1 + int(rng.integers(2))) % 3]
+            pressures[3 * i + np.asarray(pams)] = rng.uniform(low, high, len(pams)) * P_MAX_GAUGE
+        if kind == "boundary":
+            pressures[int(np.argmax(pressures))] = P_MAX_GAUGE
+        try:
+            tip = forward_statics(plant.model, pressures, plant.payload).tip
+        except NoSolutionError:
+            continue
+        targets.append((kind, tip))
+    return targets
+
+
+def playback_errors(plant, trajectory):
+    """(rest, path) distances (m) of the full plant's tip from the plan: at the end of a
+    HOLD_SECONDS hold, and the largest over the plan's nodes."""
+    dt = trajectory.time[1] - trajectory.time[0]
+    states = plant.simulate(trajectory.states[0], trajectory.commands, dt, controls="setpoint",
+                            **PLAYBACK_TOLERANCES)
+    held = plant.simulate(states[-1], np.tile(trajectory.commands[-1], (10, 1)),
+                          HOLD_SECONDS / 10, controls="setpoint", **PLAYBACK_TOLERANCES)
+
+    def tip(x):
+        return np.asarray(plant.model.tip_position(x[:plant.n])).ravel()
+
+    path = max(np.linalg.norm(tip(x) - t) for x, t in zip(states, trajectory.tip))
+    return float(np.linalg.norm(tip(held[-1]) - trajectory.tip[-1])), float(path)
+
+
+def spread(plant, formulation, duration, count):
+    """The issue-15 figures of one formulation over `count` spread targets; prints a row
+    per target and the summary (wall seconds and process CPU seconds of each solve)."""
+    hanging = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
+    started = time.perf_counter()
+    problem = FORMULATIONS[formulation](plant, 50)
+    print(f"{formulation}: built in {time.perf_counter() - started:.1f} s; {count} targets, "
+          f"{duration} s reaches")
+    print("kind      reach_mm cold_it cold_s cold_cpu warm_it warm_s rest_mm path_mm")
+    rows = []
+    for kind, tip in spread_targets(plant, count):
+        row = {"kind": kind, "reach": np.linalg.norm(tip - hanging)}
+        try:
+            wall, cpu = time.perf_counter(), time.process_time()
+            cold = problem.solve(ReachTarget(tuple(tip), duration))
+            row.update(cold_s=time.perf_counter() - wall, cold_cpu=time.process_time() - cpu,
+                       cold_it=cold.iterations, tip_error=cold.tip_error)
+            inward = 0.005 * (hanging - tip) / np.linalg.norm(hanging - tip)
+            wall = time.perf_counter()
+            warm = problem.solve(ReachTarget(tuple(tip + inward), duration), warm=cold)
+            row.update(warm_s=time.perf_counter() - wall, warm_it=warm.iterations)
+            row["rest"], row["path"] = playback_errors(plant, cold)
+        except NoSolutionError as error:
+            row["failed"] = str(error)[:100]
+        rows.append(row)
+        if "failed" in row:
+            print(f"{kind:9s} {1e3 * row['reach']:8.1f} failed: {row['failed']}")
+        elif "rest" in row:
+            print(f"{kind:9s} {1e3 * row['reach']:8.1f} {row['cold_it']:7d} {row['cold_s']:6.2f} "
+                  f"{row['cold_cpu']:8.2f} {row['warm_it']:7d} {row['warm_s']:6.3f} "
+                  f"{1e3 * row['rest']:7.3f} {1e3 * row['path']:7.2f}", flush=True)
+    solved = [r for r in rows if "rest" in r]
+
+    def stat(key, scale=1.0):
+        values = scale * np.array([r[key] for r in solved])
+        return f"median {np.median(values):.3g}, max {np.max(values):.3g}"
+
+    print(f"{formulation}, {duration} s: converged {len(solved)}/{len(rows)} "
+          f"(cold and warm); tip error max {max(r['tip_error'] for r in solved):.2g} m")
+    print(f"  cold s {stat('cold_s')} (cpu {stat('cold_cpu')}); iterations {stat('cold_it')}")
+    print(f"  warm s {stat('warm_s')}; iterations {stat('warm_it')}")
+    print(f"  playback rest mm {stat('rest', 1e3)}; path mm {stat('path', 1e3)}")
 
 
 def reach(plant, intervals, degree, hessian, compiled=True, tip=None, problem=None):
@@ -64,7 +178,12 @@ def reintegration_error(plant, intervals, degree, tip):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--intervals", type=int, nargs="+", default=[20, 50, 100])
+    parser.add_argument("--formulation", nargs="+", choices=sorted(FORMULATIONS),
+                        default=["quasi-static", "collocation"])
+    parser.add_argument("--duration", type=float, default=2.0, help="reach duration (s)")
+    parser.add_argument("--targets", type=int, default=20, help="spread targets (0: none)")
+    parser.add_argument("--intervals", type=int, nargs="+", default=[],
+                        help="collocation cold/warm on the bench reach at these intervals")
     parser.add_argument("--degree", type=int, default=2)
     parser.add_argument("--levers", action="store_true", help="also compare Hessian modes")
     parser.add_argument("--reaches", action="store_true",
@@ -72,6 +191,12 @@ def main():
     parser.add_argument("--accuracy", action="store_true",
                         help="re-integration error per degree and intervals")
     args = parser.parse_args()
+    if args.targets:
+        fmu_plant = ActuatedArm.from_build(ArmBuild())
+        for formulation in args.formulation:
+            spread(fmu_plant, formulation, args.duration, args.targets)
+    if not (args.intervals or args.levers or args.reaches or args.accuracy):
+        return
     plant = ActuatedArm(ArmModel(default_arm(3), damping=DEFAULT_DAMPING))
     tip = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
     times = []

@@ -130,6 +130,10 @@ def test_optimization_targets_and_payload_are_validated(tmp_path):
         load_scenario(bad)
     good = write(tmp_path, BLOCKS_ONLY + '\n[optimization]\ntargets = [{time = 1.0, tip_position = [0.0, 0.05, 0.6]}]\n', "g.toml")
     assert load_scenario(good).optimization["targets"][0]["tip_position"][2] == 0.6
+    assert load_scenario(good).optimization["formulation"] == "collocation"
+    formulation = write(tmp_path, BLOCKS_ONLY + '\n[optimization]\nformulation = "shooting"\ntargets = [{time = 1.0, tip_position = [0.0, 0.05, 0.6]}]\n', "f.toml")
+    with pytest.raises(ScenarioError, match=r"optimization.formulation='shooting': expected one of"):
+        load_scenario(formulation)
     payload = write(tmp_path, BLOCKS_ONLY + '\n[payload]\nmass = "-5g"\ntarget = "gain.in1"\n', "p.toml")
     with pytest.raises(ScenarioError, match=r"payload.mass='-5g': expected a mass >= 0"):
         load_scenario(payload)

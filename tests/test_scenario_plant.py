@@ -59,3 +59,20 @@ def test_the_override_reaches_the_optimizer_and_the_fmu(variant, tmp_path):
     assert replay_error(problem.plant) < 0.5 * replay_error(scenario_plant(original))
     description = read_model_description(str(fmu_paths(variant)["arm"]))
     assert "damping 300.0 N s/m" in description.description
+
+
+def test_formulation_and_target_overrides_reach_the_optimizer(tmp_path):
+    from pamarm.optimize import QuasiStaticReach, ReachProblem
+
+    target = [0.05, 0.0, 0.85]
+    variant = load_scenario(SCENARIOS / "reach_target.toml").override({
+        "optimization.formulation": "quasi-static", "optimization.intervals": 10,
+        "optimization.targets": [{"time": 3.0, "tip_position": target}]})
+    problem = reach_problem(variant)
+    assert isinstance(problem, QuasiStaticReach) and problem.intervals == 10
+    assert isinstance(reach_problem(variant, formulation="collocation"), ReachProblem)
+    trajectory = optimize_scenario(variant, tmp_path).trajectories[0]
+    assert np.allclose(trajectory.target.tip, target) and trajectory.time[-1] == 3.0
+    assert trajectory.commands.shape == (10, 9) and trajectory.tip_error < 1e-6
+    with pytest.raises(InputError, match="formulation='shooting'"):
+        reach_problem(variant, formulation="shooting")

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
@@ -259,11 +259,17 @@ def test_a_tip_cascade_fmu_steps_as_its_python_block(tmp_path):
                        rtol=1e-12, atol=1e-18)
 
 
-def test_a_discrete_block_fmu_refuses_another_step_size():
+def test_a_discrete_block_fmu_refuses_another_step_size_and_model_exchange():
     block = _discrete_blocks()[0]
-    slave, _, _ = _slave(block_fmu(block, ["1", "1"], ["1"], 0.0, sample=STEP))
+    path = block_fmu(block, ["1", "1"], ["1"], 0.0, sample=STEP)
+    slave, _, description = _slave(path)
+    slave.doStep(0.0, STEP)
     with pytest.raises(FMICallException):
-        slave.doStep(0.0, 2 * STEP)
+        slave.doStep(STEP, 2 * STEP)
+    model = FMU2Model(guid=description.guid, unzipDirectory=extract(str(path)),
+                      modelIdentifier=description.coSimulation.modelIdentifier, instanceName="me")
+    with pytest.raises(Exception, match="[Ii]nstantiate"):   # fmi2Instantiate returns NULL
+        model.instantiate()
 
 
 def test_a_unit_an_fmu_cannot_declare_is_refused_naming_the_port():

@@ -176,6 +176,7 @@ def test_move_blocks_start_short_and_cover_the_horizon():
     ("sample_time", "15.5ms", "blocks.mpc.sample_time"),
     ("tip_scale", "1kg", "blocks.mpc.tip_scale"),
     ("pressure_max", "700kPa", "blocks.mpc.pressure_max"),
+    ("step_limit", "0kPa", "blocks.mpc.step_limit"),
     ("target", {"centre": [0, 0, 0.84], "radius": "5cm"}, "blocks.mpc.target"),
     ("target", {"centre": [0, 0], "radius": "5cm", "period": "4s"}, "blocks.mpc.target.centre"),
     ("target", {"centre": [0, 0, 0.84], "radius": "-5cm", "period": "4s"}, "blocks.mpc.target.radius"),
@@ -190,6 +191,50 @@ def test_bad_mpc_options_are_refused_in_one_line(tmp_path, key, value, expected)
     message = str(caught.value)
     assert expected in message and "\n" not in message
     assert not (tmp_path / "out").exists()              # refused before any work
+
+
+def test_an_unreachable_circle_is_refused_naming_a_point(tmp_path):
+    """A circle 1 m out from an arm of 0.87 m: refused before any FMU is built."""
+    scenario = load_scenario(SCENARIO).override(
+        {"blocks.mpc.target": {"centre": ["100cm", "0cm", "30cm"], "radius": "5cm", "period": "4s"}})
+    with pytest.raises(PamarmError) as caught:
+        run_scenario(scenario, tmp_path / "out", plots=False, echo=lambda text: None)
+    message = str(caught.value)
+    assert "blocks.mpc.target" in message and "at t=0 s its point [1.05, 0.0, 0.3]" in message
+    assert "\n" not in message and not (tmp_path / "out").exists()
+
+
+def _far_start(plant, step_limit):
+    """Tip errors (m) of 60 samples from hanging towards a circle about (400, 0, 600) mm,
+    on the set-point model (the ideal pressure loop) integrated by CVODES; None if the
+    integration fails."""
+    mpc = RtiMpc(plant, CircleTarget((0.4, 0.0, 0.6), 0.05, 4.0), MpcSettings(step_limit=step_limit))
+    n, dt = plant.n, mpc.settings.dt
+    x, w = ca.SX.sym("x", 3 * n), ca.SX.sym("w", n)
+    arm = plant.model.ode(x[:2 * n], ca.vertcat(x[2 * n:] - P_ATM, 0.0))
+    ode = ca.vertcat(arm, (w + P_ATM - x[2 * n:]) / mpc.settings.time_constant)
+    step = ca.integrator("step", "cvodes", {"x": x, "p": w, "ode": ode}, 0.0, dt,
+                         {"abstol": 1e-9, "reltol": 1e-7})
+    state = plant.hanging_state()[:3 * n]
+    for k in range(60):
+        command = mpc.solve(k * dt, np.concatenate([state, np.zeros(n)]))
+        mpc.advance()
+        try:
+            state = np.asarray(step(x0=state, p=command)["xf"]).ravel()
+        except RuntimeError:
+            return None
+    return mpc.errors
+
+
+def test_the_trust_region_brings_a_far_start_onto_the_circle(plant):
+    """525 mm from a reachable circle: with the default 50 kPa step limit the tip is on the
+    circle within 1.2 s; without one (621 kPa) the first Gauss-Newton steps saturate the set
+    points and flail the arm (measured: the integration fails, the PAMs driven past their
+    range)."""
+    errors = _far_start(plant, 50e3)
+    assert errors[0] > 0.5 and max(errors[-10:]) < 1e-3
+    unlimited = _far_start(plant, 621e3)
+    assert unlimited is None or max(unlimited[-10:]) > 10e-3
 
 
 def test_a_jacobi_master_is_refused(tmp_path):

@@ -16,7 +16,8 @@ Prediction model, per sample dt over a horizon of N samples:
 Each sample linearizes R at the shifted trajectory (q_k, P_k) and eliminates the stage
 variables exactly through the linearized constraint, dq_{k+1} = -R_q+^-1 (R + R_q dq_k +
 R_v dv_k + R_P dP_{k+1}) (condensing), leaving a dense QP in the set-point changes with box
-bounds (pressure range), solved by a primal active-set method (pamarm.controllers.box_qp)
+bounds (pressure range, and a trust region: one step changes a set point by at most
+step_limit), solved by a primal active-set method (pamarm.controllers.box_qp)
 or, for comparison, by CasADi's qpOASES (HPIPM through ca.conic needs the stage structure
 of an uncondensed QP: on this dense one CasADi 3.8.2's interface crashes). Cost: tip error (tip_scale), pressure magnitude
 (pressure_scale: of the redundant set points, 9 PAMs for 3 tip coordinates, the lowest) and
@@ -65,8 +66,9 @@ class MpcSettings:
     (move blocking, move_blocks: the first moves one sample each, the later ones longer),
     pressure-loop time constant (s),
     prediction model, Bryson scales (tip m, pressure Pa, set-point change Pa per sample),
-    set-point range (gauge Pa), payload-estimate filter time (s), QP solver, SQP iterations
-    at the first sample (later samples take one)."""
+    set-point range (gauge Pa), the trust region of one SQP step (largest set-point change,
+    Pa), payload-estimate filter time (s), QP solver, SQP iterations at the first sample
+    (later samples take one)."""
 
     dt: float = 0.02
     horizon: int = 15
@@ -78,6 +80,7 @@ class MpcSettings:
     rate_scale: float = 20e3
     pressure_min: float = 0.0
     pressure_max: float = P_MAX_GAUGE
+    step_limit: float = 50e3
     estimate_time: float = 0.1
     qp_solver: str = "box"
     initial_iterations: int = 10
@@ -97,6 +100,7 @@ class MpcSettings:
             raise InputError("pressure_max", self.pressure_max,
                              f"a gauge pressure above pressure_min ({self.pressure_min:g} Pa) "
                              f"and at most {P_MAX_GAUGE:g} Pa")
+        require_positive("step_limit", self.step_limit)
         require_positive("estimate_time", self.estimate_time)
         if self.qp_solver not in QP_SOLVERS:
             raise InputError("qp_solver", self.qp_solver, f"one of {', '.join(QP_SOLVERS)}")
@@ -344,8 +348,9 @@ class RtiMpc:
         g = T.T @ e + w_p * self.pressure_gain.T @ (condensed.pressures.ravel() / PRESSURE_UNIT) \
             + w_r * self.difference.T @ changes
         held = self.u[self.block_starts] / PRESSURE_UNIT    # the moves of the (blocked) guess
-        lower = (s.pressure_min / PRESSURE_UNIT - held).ravel()
-        upper = (s.pressure_max / PRESSURE_UNIT - held).ravel()
+        limit = s.step_limit / PRESSURE_UNIT                # trust region of the step
+        lower = np.maximum(s.pressure_min / PRESSURE_UNIT - held, -limit).ravel()
+        upper = np.minimum(s.pressure_max / PRESSURE_UNIT - held, limit).ravel()
         dz = self._qp(0.5 * (H + H.T), g, lower, upper)
         self.u = np.clip((u + self.blocking @ dz) * PRESSURE_UNIT, s.pressure_min,
                          s.pressure_max).reshape(N, n)

@@ -144,6 +144,7 @@ def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: 
                 "rate_scale": value("rate_scale", "Pa", "20kPa"),
                 "pressure_min": value("pressure_min", "Pa", "0kPa"),
                 "pressure_max": value("pressure_max", "Pa", "621kPa"),
+                "step_limit": value("step_limit", "Pa", "50kPa"),
                 "estimate_time": value("estimate_time", "s", "100ms")}
     for key in ("horizon", "moves", "initial_iterations", "model", "qp_solver"):
         if key in options:

@@ -42,7 +42,8 @@ def check_directory(path, field: str, source=None) -> Path:
 
 def check_run(variants, out_dir=None) -> None:
     """Everything a run of these variants (Scenario objects) needs that is known before
-    building: the result folder, the build tables, the arm's supply, the optimal targets."""
+    building: the result folder, the build tables, the arm's supply, the blocks, the mpc
+    blocks' targets, the optimal targets."""
     checked = set()
     for variant in variants:
         if out_dir is None:
@@ -50,6 +51,7 @@ def check_run(variants, out_dir=None) -> None:
         check_builds(variant, checked)
         check_supplies(variant)
         check_blocks(variant)
+        check_mpc_targets(variant)
         if wants_optimal(variant):
             check_optimization(variant)
     if out_dir is not None:
@@ -151,6 +153,36 @@ def check_optimization(scenario: Scenario) -> "ActuatedArm":
             raise ScenarioError(scenario.path, f"{target['key']}.tip_position", target["tip_position"],
                                 f"a tip (m) the arm can hold: {error}") from None
     return plant
+
+
+MPC_TARGET_CHECKS = 8
+"""Points of an mpc block's circle checked for reachability (equally spaced over a lap)."""
+
+
+def check_mpc_targets(scenario: Scenario) -> None:
+    """Every mpc block's circle held at rest by the scenario's arm at MPC_TARGET_CHECKS points
+    (inverse statics, 0-621 kPa gauge, the plant's payload): an MPC driven at a target it
+    cannot reach saturates its set points and flails the arm, so such a target is refused,
+    naming the point and the nearest reachable pose."""
+    import numpy as np
+
+    from ..arm.statics import inverse_statics
+    from .blocks import mpc_parameters
+
+    for block in scenario.blocks:
+        if block.type != "mpc":
+            continue
+        _, circle, _, _ = mpc_parameters(scenario, block.name, block.options)
+        plant = scenario_plant(scenario, block.options.get("arm"), block.options.get("supply"),
+                               f"blocks.{block.name}")
+        times = circle.period * np.arange(MPC_TARGET_CHECKS) / MPC_TARGET_CHECKS
+        for time, point in zip(times, circle.positions(times)):
+            try:
+                inverse_statics(plant.model, tip=point, payload=plant.payload)
+            except NoSolutionError as error:
+                raise ScenarioError(scenario.path, f"blocks.{block.name}.target", block.options["target"],
+                                    f"a circle the arm can hold at rest; at t={time:g} s its "
+                                    f"point {np.round(point, 4).tolist()} m is not: {error}") from None
 
 
 def check_signals(scenario: Scenario, names: list) -> None:

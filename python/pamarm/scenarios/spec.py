@@ -351,7 +351,7 @@ _BLOCK_KEYS = {
     "pressure_loop": {"arm", "supply", "time_constant"},
     "tip_cascade": {"arm", "supply", "plan"},
     "mpc": {"arm", "supply", "target", "sample_time", "horizon", "moves", "time_constant", "model",
-            "tip_scale", "pressure_scale", "rate_scale", "pressure_min", "pressure_max",
+            "tip_scale", "pressure_scale", "rate_scale", "pressure_min", "pressure_max", "step_limit",
             "estimate_time", "qp_solver", "initial_iterations", "tracking_from"},
     "state_feedback": {"gain", "lqr", "states", "commands", "x_ref", "u_ref", "state_units", "command_units"},
     "sum": {"inputs", "weights", "unit", "output"},

@@ -70,10 +70,11 @@ def test_stage_jacobians_match_finite_differences(plant, pose, model):
         assert not np.any(R_q) and not np.any(R_v)      # the statics do not see the past
 
 
-def test_compiled_stages_equal_casadi(plant, pose):
+@pytest.mark.parametrize("model", ["inertial", "quasi_static"])
+def test_compiled_stages_equal_casadi(plant, pose, model):
     """The generated C called on numpy buffers (pamarm.native.NativeFunction, column-major)
     gives what CasADi's interpreter gives, for the default horizon the scenario uses."""
-    settings = MpcSettings()
+    settings = MpcSettings(model=model)
     N, n = settings.horizon, plant.n
     rng = np.random.default_rng(5)
     args = [pose.q[:, None] + 1e-4 * rng.standard_normal((n, N)), np.tile(pose.q[:, None], N),
@@ -82,7 +83,8 @@ def test_compiled_stages_equal_casadi(plant, pose):
     interpreted = Prediction(plant, settings, compiled=False).stages(*args)
     for a, b in zip(compiled, interpreted):
         assert a.shape == b.shape and np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
-    assert len({float(np.abs(a).max()) for a in compiled}) == len(compiled)   # not one buffer
+    maxima = [float(np.abs(a).max()) for a in compiled if np.any(a)]
+    assert len(set(maxima)) == len(maxima)               # each output its own buffer
 
 
 def _rollout(mpc, q0, v0, P0, payload, references, iterations=8):

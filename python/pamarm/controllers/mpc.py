@@ -159,16 +159,16 @@ class Prediction:
             v_next = (q_next - q) / dt
             R = model.residual(ca.vertcat(q_next, v_next), ca.vertcat(P, m), (v_next - v) / dt)
         tip = model.tip_position(q_next)
+        outputs = [R, ca.jacobian(R, q_next), ca.jacobian(R, q), ca.jacobian(R, v),
+                   ca.diag(ca.jacobian(R, P)), tip, ca.jacobian(tip, q_next)]
         stage = ca.Function(f"mpc_stage_{self.settings.model}", [q_next, q, v, P, m],
-                            [R, ca.jacobian(R, q_next), ca.jacobian(R, q), ca.jacobian(R, v),
-                             ca.diag(ca.jacobian(R, P)), tip, ca.jacobian(tip, q_next)],
-                            {"cse": True})
+                            [ca.densify(o) for o in outputs], {"cse": True})
         horizon = stage.map(self.settings.horizon)
         a = ca.SX.sym("a", n)
         r = model.residual(ca.vertcat(q, v), ca.vertcat(P, m), a)
         r0 = ca.substitute(r, m, 0.0)
-        estimate = ca.Function("mpc_payload_residual", [q, v, a, P], [r0, ca.substitute(
-            ca.jacobian(r, m), m, 0.0)], {"cse": True})
+        estimate = ca.Function("mpc_payload_residual", [q, v, a, P], [ca.densify(r0), ca.densify(
+            ca.substitute(ca.jacobian(r, m), m, 0.0))], {"cse": True})
         functions = [horizon, estimate]
         if self.compiled:
             return [NativeFunction(f, "controllers") for f in functions]

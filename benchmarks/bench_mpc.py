@@ -71,7 +71,8 @@ def show(label: str, figures: dict) -> None:
     print(f"  MPC step over {timing['samples']} samples: median {timing['median_s'] * 1e3:.2f} ms, "
           f"99th percentile {timing['p99_s'] * 1e3:.2f} ms, max {timing['max_s'] * 1e3:.1f} ms "
           f"(wall clock); CPU time median {timing['cpu_median_s'] * 1e3:.2f} ms, 99th percentile "
-          f"{timing['cpu_p99_s'] * 1e3:.2f} ms")
+          f"{timing['cpu_p99_s'] * 1e3:.2f} ms; its QP alone (CPU) median "
+          f"{timing['qp_cpu_median_s'] * 1e3:.3f} ms, 99th percentile {timing['qp_cpu_p99_s'] * 1e3:.3f} ms")
     print(f"  payload estimate {report['payload_estimate_kg'] * 1e3:.1f} g (true 100 g)")
 
 

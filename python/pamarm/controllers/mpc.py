@@ -234,7 +234,7 @@ class RtiMpc:
         self.payload = 0.0
         self.previous_velocity = None
         self.solve_times, self.cpu_times, self.errors, self.times = [], [], [], []
-        self.qp_iterations = []
+        self.qp_times = []      # CPU time (s) of each QP solve
 
     @cached_property
     def _conic(self):
@@ -244,13 +244,13 @@ class RtiMpc:
                         {"h": sparsity, "a": ca.Sparsity(0, size)}, {"printLevel": "none"})
 
     def _qp(self, H, g, lower, upper):
+        started = clock.thread_time()
         if self.settings.qp_solver == "box":
-            result = solve_box_qp(H, g, lower, upper)
-            self.qp_iterations.append(result.iterations)
-            return result.x
-        solution = self._conic(h=H, g=g, lbx=lower, ubx=upper)
-        self.qp_iterations.append(0)
-        return np.asarray(solution["x"]).ravel()
+            x = solve_box_qp(H, g, lower, upper).x
+        else:
+            x = np.asarray(self._conic(h=H, g=g, lbx=lower, ubx=upper)["x"]).ravel()
+        self.qp_times.append(clock.thread_time() - started)
+        return x
 
     def estimate_payload(self, q, v, P):
         """Update the filtered payload estimate (kg) from one measured state."""
@@ -383,7 +383,8 @@ class RtiMpc:
         """Tracking error at the samples from `tracking_from` (s) on: RMS, max and mean (m);
         solve times of every sample (s): wall-clock median, 99th percentile, max, and the
         thread's CPU time (median, 99th percentile: what the solve costs without the other
-        processes of a loaded machine); the final payload estimate (kg)."""
+        processes of a loaded machine), and of the QP solves alone; the final payload
+        estimate (kg)."""
         times, errors = np.array(self.times), np.array(self.errors)
         counted = errors[times >= tracking_from - 1e-12]
         solve = np.array(self.solve_times)
@@ -396,7 +397,9 @@ class RtiMpc:
         if solve.size:
             timing.update(median_s=float(np.median(solve)), p99_s=float(np.percentile(solve, 99)),
                           max_s=float(solve.max()), cpu_median_s=float(np.median(cpu)),
-                          cpu_p99_s=float(np.percentile(cpu, 99)))
+                          cpu_p99_s=float(np.percentile(cpu, 99)),
+                          qp_cpu_median_s=float(np.median(self.qp_times)),
+                          qp_cpu_p99_s=float(np.percentile(self.qp_times, 99)))
         return {"tracking": tracking, "solve_time": timing, "payload_estimate_kg": float(self.payload),
                 "model": self.settings.model, "horizon": self.settings.horizon,
                 "qp_solver": self.settings.qp_solver}

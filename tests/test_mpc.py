@@ -152,6 +152,21 @@ def test_box_qp_matches_qpoases_and_kkt():
     assert np.all(gradient[result.x <= lower] >= -1e-8) and np.all(gradient[result.x >= upper] <= 1e-8)
 
 
+def test_restored_state_repeats_a_sample(plant, pose):
+    """save_state / restore_state (iterated coupling): a sample solved again from the saved
+    state gives the same set points and records it once."""
+    mpc = RtiMpc(plant, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0))
+    x = np.concatenate([pose.q, np.zeros(plant.n), PRESSURES + P_ATM, np.zeros(plant.n)])
+    mpc.solve(0.0, x)
+    mpc.advance()
+    token = mpc.save_state()
+    first = mpc.solve(0.02, x)
+    mpc.restore_state(token)
+    again = mpc.solve(0.02, x)
+    assert np.array_equal(first, again) and np.any(first != mpc.solve(0.04, x))
+    assert len(mpc.times) == 3 and len(mpc.solve_times) == 3
+
+
 def test_circle_target_runs_round_its_circle_once_per_period():
     circle = CircleTarget((0.01, -0.02, 0.84), 0.05, 4.0, phase=0.3)
     times = np.linspace(0.0, 8.0, 33)

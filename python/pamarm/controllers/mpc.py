@@ -15,13 +15,14 @@ Prediction model, per sample dt over a horizon of N samples:
 
 Each sample linearizes R at the shifted trajectory (q_k, P_k) and eliminates the stage
 variables exactly through the linearized constraint, dq_{k+1} = -R_q+^-1 (R + R_q dq_k +
-R_v dv_k + R_P dP_{k+1}) (condensing), leaving a dense QP in the set-point changes with box
-bounds (pressure range, and a trust region: one step changes a set point by at most
-step_limit), solved by a primal active-set method (pamarm.controllers.box_qp)
-or, for comparison, by CasADi's qpOASES (HPIPM through ca.conic needs the stage structure
-of an uncondensed QP: on this dense one CasADi 3.8.2's interface crashes). Cost: tip error (tip_scale), pressure magnitude
+R_v dv_k + R_P dP_{k+1}) (condensing), leaving a dense QP in the set-point moves (move
+blocking) with box bounds: the pressure range and a trust region (one step changes a set
+point by at most step_limit). It is solved by a primal active-set method
+(pamarm.controllers.box_qp) or, for comparison, by CasADi's qpOASES (HPIPM through
+ca.conic needs the stage structure of an uncondensed QP: on this dense one CasADi 3.8.2's
+interface crashes). Cost, by Bryson's rule: tip error (tip_scale), pressure magnitude
 (pressure_scale: of the redundant set points, 9 PAMs for 3 tip coordinates, the lowest) and
-set-point changes (rate_scale), by Bryson's rule.
+set-point changes (rate_scale).
 
 Offset-free: the plant's q, qd and chamber pressures are measured every sample and start the
 prediction; the payload is estimated online from the measured state, where the residual of
@@ -64,11 +65,10 @@ def _blas() -> ThreadpoolController:
 class MpcSettings:
     """The MPC's tuning: sample dt (s), horizon (samples), set-point moves over the horizon
     (move blocking, move_blocks: the first moves one sample each, the later ones longer),
-    pressure-loop time constant (s),
-    prediction model, Bryson scales (tip m, pressure Pa, set-point change Pa per sample),
-    set-point range (gauge Pa), the trust region of one SQP step (largest set-point change,
-    Pa), payload-estimate filter time (s), QP solver, SQP iterations at the first sample
-    (later samples take one)."""
+    pressure-loop time constant (s), prediction model, Bryson scales (tip m, pressure Pa,
+    set-point change Pa per sample), set-point range (gauge Pa), the trust region of one
+    SQP step (largest set-point change, Pa), payload-estimate filter time (s), QP solver,
+    SQP iterations at the first sample (later samples take one)."""
 
     dt: float = 0.02
     horizon: int = 15
@@ -206,8 +206,9 @@ class RtiMpc:
         self.reset()
 
     def _matrices(self):
-        """Fixed parts of the condensed QP: dP/du (block lower triangular), the set-point
-        differences and their weights."""
+        """Fixed parts of the condensed QP: the move blocking u = E z, the pressures' gain
+        dP/dz (the exact pressure loop, block lower triangular in u, times E), the set-point
+        differences in z and the Hessian of their weights and of the pressure weights."""
         s, n, N = self.settings, self.n, self.settings.horizon
         a = self.decay
         G = np.zeros((N * n, N * n))
@@ -368,12 +369,13 @@ class RtiMpc:
     def save_state(self):
         return (None if self.u is None else (self.u.copy(), self.q.copy(), self.applied.copy()),
                 self.payload, None if self.previous_velocity is None else self.previous_velocity.copy(),
-                len(self.times))
+                len(self.times), len(self.qp_times))
 
     def restore_state(self, token):
-        solution, self.payload, self.previous_velocity, samples = token
+        solution, self.payload, self.previous_velocity, samples, solves = token
         for record in (self.times, self.errors, self.solve_times, self.cpu_times):
             del record[samples:]
+        del self.qp_times[solves:]
         if solution is None:
             self.u = self.q = self.applied = None
         else:

@@ -4,6 +4,7 @@ one section's rest length, a PAM's law, the payload) equals the CasADi model bui
 same values, in fmpy (ME and CS) and ecos; a bad value is an error status naming it."""
 
 import math
+import re
 
 import casadi as ca
 import numpy as np
@@ -232,19 +233,85 @@ def test_every_parameter_reaches_the_equations(build):
                                rtol=1e-9, atol=1e-9 * np.max(np.abs(reference)))
     scaled = p * np.r_[1.0, np.full(len(tunables), 1.01)]
     model = build.model()
-    sections = [s.replace(**{t.field: 1.01 * getattr(s, t.field) for t in tunables
-                             if t.target == "section" and t.index == i})
-                for i, s in enumerate(model.description.sections)]
-    pams = []
-    for i, pam in enumerate(model.pams):
-        fields = {t.field: 1.01 * getattr(pam, t.field) for t in tunables
-                  if t.target == "pam" and t.index == i and not t.field.endswith("]")}
-        terms = {side: tuple(1.01 * v for v in getattr(pam, side))
-                 for side in ("stress_intercepts", "stress_slopes")}
-        pams.append(pam.replace(**fields, **(terms if model.description.pam_model == "force_balance" else {})))
-    changed = build.model(description=model.description.replace(sections=tuple(sections)),
-                          pams=pams, damping=1.01 * build.damping)
+    sections = [dict() for _ in model.description.sections]
+    pams = [dict() for _ in model.pams]
+    for t in tunables:   # the names read here, independently of pamarm.arm.parameters
+        section, _, field = t.variable.name.partition(".")
+        i = int(section[len("section["):-1]) - 1
+        if field.startswith("pam."):
+            pams[i][field[4:]] = 1.01 * t.variable.start
+        elif not field.startswith("damping"):
+            sections[i][field] = 1.01 * t.variable.start
+    presets = []
+    for pam, changes in zip(model.pams, pams):
+        terms = {side: [1.01 * v if f"E{k + 1}{letter}" in changes else v
+                        for k, v in enumerate(getattr(pam, side))]
+                 for side, letter in (("stress_intercepts", "I"), ("stress_slopes", "S"))}
+        presets.append(pam.replace(**{k: v for k, v in changes.items() if not k.startswith("E")},
+                                   **{side: tuple(v) for side, v in terms.items()}))
+    changed = ArmModel(model.description.replace(sections=tuple(
+        s.replace(**changes) for s, changes in zip(model.description.sections, sections))),
+        kinetic=build.kinetic, damping=1.01 * build.damping, buckling=build.buckling,
+        pams=presets)
     expected = np.array(changed.ode(x, gauge)).ravel()
     np.testing.assert_allclose(np.array(component.derivatives(x, u, scaled)).ravel(), expected,
                                rtol=1e-9, atol=1e-9 * np.max(np.abs(expected)))
     assert np.max(np.abs(expected - reference)) > 1e-4 * np.max(np.abs(reference))
+
+
+BUILD_VALUES = {"section[2].rest_length": "26cm", "section[1].damping[2]": 70.0,
+                "section[3].pam.E3I": "800kPa"}
+
+
+def test_a_build_carries_parameter_values_to_the_model_and_the_fmu_starts():
+    build = ArmBuild(parameters=BUILD_VALUES)
+    assert build.keywords()["parameters"] == {"section[1].damping[2]": 70.0,
+                                              "section[2].rest_length": 0.26,
+                                              "section[3].pam.E3I": 800e3}
+    assert ArmBuild.from_keywords(build.keywords()) == build
+    arm = default_arm(3)
+    sections = list(arm.sections)
+    sections[1] = sections[1].replace(rest_length=0.26)
+    pams = [load_preset(s.pam_preset) for s in sections]
+    pams[2] = pams[2].replace(stress_intercepts=(1305e3, 0.0, 800e3, 0.0, 0.0))
+    damping = np.full(9, 50.0)
+    damping[1] = 70.0
+    reference = ArmModel(arm.replace(sections=tuple(sections)), damping=damping, buckling=True,
+                         pams=pams)
+    rng = np.random.default_rng(3)
+    x = np.concatenate([rng.uniform(-0.004, 0.004, 9), rng.uniform(-0.05, 0.05, 9)])
+    u = np.array([GAUGE[k % 3] for k in range(9)] + [0.02])
+    np.testing.assert_array_equal(np.array(build.model().ode(x, u)),
+                                  np.array(reference.ode(x, u)))
+    starts = {v.name: v.start for v in arm_component(build).parameters}
+    assert starts["section[2].rest_length"] == 0.26 and starts["section[1].damping[2]"] == 70.0
+    assert starts["section[3].pam.E3I"] == 800e3 and starts["section[1].pam.E3I"] == 602e3
+
+
+@pytest.mark.parametrize("values, field", [
+    ({"section[4].rest_length": 0.2}, "build.parameters.section[4].rest_length"),
+    ({"section[1].colour": 1.0}, "build.parameters.section[1].colour"),
+    ({"section[1].damping[4]": 1.0}, "build.parameters.section[1].damping[4]"),
+    ({"section[1].pam.E9I": 1.0}, "build.parameters.section[1].pam.E9I"),
+    ({"section[1].mass": "heavy"}, "build.parameters.section[1].mass"),
+    ({"section[1].mass": -0.1}, "build.parameters.section[1].mass"),
+    ({"section[2].pam.braid_angle": "95deg"}, "build.parameters.section[2].pam.braid_angle"),
+])
+def test_bad_build_parameters_are_one_line_naming_them(values, field):
+    from pamarm.errors import InputError
+
+    with pytest.raises(InputError, match=re.escape(field)):
+        ArmBuild.from_keywords({"parameters": values})
+
+
+def test_the_scenario_plant_takes_the_build_parameters():
+    """The optimizer's and the model-based blocks' plant is built from the same values as the
+    arm FMU of the scenario (pamarm.scenarios.plant)."""
+    from pamarm.scenarios.plant import arm_build
+    from pamarm.scenarios.spec import load_scenario
+
+    scenario = load_scenario("scenarios/reach_and_hold.toml").override(
+        {"components.arm.build.parameters": BUILD_VALUES})
+    build = arm_build(scenario)
+    assert build == ArmBuild(parameters=BUILD_VALUES)
+    assert build.model().description.sections[1].rest_length == 0.26

@@ -2,16 +2,18 @@
 co-simulation's model-based blocks and the sweeps.
 
 An `ArmBuild` holds the keys of an arm component's `build` table (`n_sections`, `damping`,
-`kinetic`, `pam_model`, `pam_preset`, `ossicles`, `buckling`); `ArmBuild.model()` is the ArmModel every
-part uses, so that a plan solved on the CasADi plant and the FMU it is played on carry the
-same equations.
+`kinetic`, `pam_model`, `ossicles`, `buckling`, `pam_preset`, `parameters`);
+`ArmBuild.model()` is the ArmModel every part uses, so that a plan solved on the CasADi
+plant and the FMU it is played on carry the same equations.
 """
 
 from dataclasses import asdict, dataclass, fields
 
 from ..errors import InputError, require_nonnegative
+from ..units import to_si
 from .description import ArmDescription, default_arm, with_ossicles
 from .dynamics import DEFAULT_DAMPING, KINETIC_MODELS, ArmModel
+from .parameters import with_values
 
 
 @dataclass(frozen=True)
@@ -23,7 +25,10 @@ class ArmBuild:
     PAM of every section (None: the description's; a shipped or a saved preset,
     pamarm.pam.presets.load_preset); ossicles=False
     removes the ossicle structure (Seed Sec. 5.4); buckling: PAMs of sections without
-    ossicles buckle instead of pushing (pamarm.arm.buckling, Seed Sec. 5.2).
+    ossicles buckle instead of pushing (pamarm.arm.buckling, Seed Sec. 5.2); parameters:
+    values of the arm's physical numbers by name (pamarm.arm.parameters: `{"section[2].
+    rest_length": "26cm", "section[1].damping[3]": 80}`, SI or with units), the start values
+    of the arm FMU's parameters and the numbers of every model built from this build.
     """
 
     n_sections: int = 3
@@ -33,6 +38,7 @@ class ArmBuild:
     ossicles: bool = True
     buckling: bool = True
     pam_preset: str | None = None
+    parameters: tuple = ()
 
     def __post_init__(self):
         if isinstance(self.n_sections, bool) or not isinstance(self.n_sections, int) \
@@ -50,6 +56,19 @@ class ArmBuild:
         for name in ("ossicles", "buckling"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(name, getattr(self, name), "true or false")
+        named = self.parameters
+        if isinstance(named, (list, tuple)) and all(
+                isinstance(item, (list, tuple)) and len(item) == 2 for item in named):
+            named = dict(named)
+        if not isinstance(named, dict):
+            raise InputError("parameters", named, "a table of parameter values by name "
+                             "(section[2].rest_length = '26cm', ...)")
+        if named:   # validated and in SI: the description and presets with them build
+            description = self.description()
+            model = ArmModel(description, kinetic=self.kinetic, damping=self.damping)
+            with_values(description, model.pams, list(model.damping), named)
+        object.__setattr__(self, "parameters", tuple(sorted(
+            (name, to_si(value, f"parameters.{name}")) for name, value in named.items())))
 
     @classmethod
     def from_keywords(cls, keywords: dict, field: str = "build") -> "ArmBuild":
@@ -64,8 +83,8 @@ class ArmBuild:
             raise InputError(f"{field}.{error.field}", error.value, error.expected) from None
 
     def keywords(self) -> dict:
-        """The build table of this arm (every key, SI values)."""
-        return asdict(self)
+        """The build table of this arm (every key, SI values, parameters as a table)."""
+        return {**asdict(self), "parameters": dict(self.parameters)}
 
     def description(self) -> ArmDescription:
         """The arm description: default_arm(n_sections) with the ossicles, PAM law and PAM
@@ -78,14 +97,18 @@ class ArmBuild:
                 s.replace(pam_preset=self.pam_preset) for s in description.sections))
         return description
 
-    def model(self, description: ArmDescription | None = None, pams=None, damping=None,
-              parameters=None) -> ArmModel:
-        """The arm's equations (pamarm.arm.dynamics.ArmModel, Seed Eqs. 6.22-6.31).
-
-        description, pams, damping and parameters replace the build's own (ArmModel's
-        keywords): the same arm with CasADi symbols for its numbers, the arm FMU's tunable
-        parameters (pamarm.components.arm_parameters)."""
-        return ArmModel(self.description() if description is None else description,
-                        kinetic=self.kinetic,
-                        damping=self.damping if damping is None else damping,
-                        buckling=self.buckling, pams=pams, parameters=parameters)
+    def model(self, values: dict | None = None, symbols=None) -> ArmModel:
+        """The arm's equations (pamarm.arm.dynamics.ArmModel, Seed Eqs. 6.22-6.31), with the
+        build's parameters and then `values` (named as pamarm.arm.parameters, numbers or CasADi
+        symbols) in place of the description's, presets' and damping's numbers; symbols: the
+        CasADi symbols among the values (the arm FMU's tunable parameters,
+        pamarm.components.arm_parameters), inputs of every Function of the model."""
+        model = ArmModel(self.description(), kinetic=self.kinetic, damping=self.damping,
+                         buckling=self.buckling)
+        named = {**dict(self.parameters), **(values or {})}
+        if not named:
+            return model
+        description, pams, damping = with_values(model.description, model.pams,
+                                                 list(model.damping), named)
+        return ArmModel(description, kinetic=self.kinetic, damping=damping,
+                        buckling=self.buckling, pams=pams, parameters=symbols)

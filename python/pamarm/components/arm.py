@@ -110,8 +110,8 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
                 for r in range(3) for c in range(3)]
     return Component(
         name=name,
-        description=(f"{n_s}-section PAM arm ({description.pam_model} PAMs; geometry, masses, "
-                     f"damping (default {build.damping} N s/m) and PAM laws tunable)"),
+        description=(f"{n_s}-section PAM arm ({description.pam_model} PAMs, damping "
+                     f"{build.damping} N s/m by default; physical parameters tunable)"),
         parameters=[Variable("p_atm", "Pa", "ambient pressure", P_ATM, min=0.0, display_unit="kPa"),
                     *(t.variable for t in tunables)],
         inputs=inputs,

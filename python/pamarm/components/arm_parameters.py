@@ -32,18 +32,12 @@ from .base import Variable
 
 @dataclass(frozen=True)
 class Tunable:
-    """One FMU parameter of the arm and where its value goes.
-
-    target: "section" (a SectionDescription field of section `index`), "pam" (a
-    PamParameters field of section `index`'s PAM; stress terms as "stress_intercepts[j]")
-    or "damping" (PAM coordinate `index`). open_min / open_max: the bound of the variable
-    must itself be refused (a length of 0), checked by range_checks.
+    """One FMU parameter of the arm (its name says where its value goes:
+    pamarm.arm.parameters). open_min / open_max: the bound of the variable must itself be
+    refused (a length of 0), checked by range_checks.
     """
 
     variable: Variable
-    target: str
-    index: int
-    field: str
     open_min: bool = False
     open_max: bool = False
 
@@ -111,60 +105,38 @@ def tunable_parameters(build: ArmBuild) -> list:
             tunables.append(Tunable(
                 Variable(f"{prefix}.{field}", unit, f"{text} of section {i + 1}",
                          getattr(section, field), min=0.0, display_unit=display),
-                "section", i, field, open_min=open_min))
+                open_min=open_min))
         for j in range(PAMS_PER_SECTION):
             k = PAMS_PER_SECTION * i + j
             tunables.append(Tunable(
                 Variable(f"{prefix}.damping[{j + 1}]", "N.s/m",
                          f"viscous damping of PAM {j + 1} of section {i + 1}",
-                         float(model.damping[k]), min=0.0), "damping", k, "damping"))
+                         float(model.damping[k]), min=0.0)))
         pam = model.pams[i]
         for field, unit, display, text, open_min in _PAM_GEOMETRY:
             tunables.append(Tunable(
                 Variable(f"{prefix}.pam.{field}", unit, f"{text} of section {i + 1} "
                          f"(preset {section.pam_preset})", getattr(pam, field), min=0.0,
-                         display_unit=display), "pam", i, field, open_min=open_min))
+                         display_unit=display), open_min=open_min))
         tunables.append(Tunable(
             Variable(f"{prefix}.pam.braid_angle", "rad", f"PAM braid angle theta0 of section "
                      f"{i + 1}, from the plane perpendicular to the axis (preset "
                      f"{section.pam_preset})", pam.braid_angle, min=0.0, max=0.5 * math.pi,
-                     display_unit="deg"), "pam", i, "braid_angle", open_min=True, open_max=True))
+                     display_unit="deg"), open_min=True, open_max=True))
         for field, name, unit, display, text in _law_fields(pam, model.description.pam_model):
             bounds = {"min": 0.0} if field == "deadband_pressure" else {}
             tunables.append(Tunable(
                 Variable(f"{prefix}.pam.{name}", unit, f"{text} of section {i + 1} (preset "
                          f"{section.pam_preset})", _pam_value(pam, field), display_unit=display,
-                         **bounds), "pam", i, field))
+                         **bounds)))
     return tunables
 
 
 def symbolic_arm(build: ArmBuild, tunables: list, symbols) -> ArmModel:
     """The build's ArmModel with symbols[n] in place of the number of tunables[n]; its
     Functions take the symbols as their last input (ArmModel parameters)."""
-    numeric = build.model()
-    description = numeric.description
-    sections = [dict() for _ in description.sections]
-    pams = [dict() for _ in description.sections]
-    stress = [{"stress_intercepts": list(p.stress_intercepts),
-               "stress_slopes": list(p.stress_slopes)} for p in numeric.pams]
-    damping = list(numeric.damping)
-    for n, tunable in enumerate(tunables):
-        symbol = symbols[n]
-        if tunable.target == "section":
-            sections[tunable.index][tunable.field] = symbol
-        elif tunable.target == "damping":
-            damping[tunable.index] = symbol
-        elif tunable.field.endswith("]"):
-            name, j = tunable.field[:-1].split("[")
-            stress[tunable.index][name][int(j)] = symbol
-        else:
-            pams[tunable.index][tunable.field] = symbol
-    symbolic = description.replace(sections=tuple(
-        section.replace(**changes) for section, changes in zip(description.sections, sections)))
-    pam_parameters = [pam.replace(**changes, **{k: tuple(v) for k, v in terms.items()})
-                      for pam, changes, terms in zip(numeric.pams, pams, stress)]
-    return build.model(description=symbolic, pams=pam_parameters, damping=damping,
-                       parameters=ca.vertcat(*[symbols[n] for n in range(len(tunables))]))
+    return build.model(values={t.variable.name: symbols[n] for n, t in enumerate(tunables)},
+                       symbols=ca.vertcat(*[symbols[n] for n in range(len(tunables))]))
 
 
 def range_checks(tunables: list, symbols, x, u, p) -> list:

@@ -315,3 +315,13 @@ def test_the_scenario_plant_takes_the_build_parameters():
     build = arm_build(scenario)
     assert build == ArmBuild(parameters=BUILD_VALUES)
     assert build.model().description.sections[1].rest_length == 0.26
+
+
+def test_an_fmu_build_takes_parameter_values_as_start_values():
+    path = build_fmu("arm_section", parameters={"section[1].rest_length": "26cm",
+                                                "section[1].damping[1]": 70})
+    assert validate_fmu(str(path)) == []
+    starts = {v.name: float(v.start) for v in read_model_description(str(path)).modelVariables
+              if v.causality == "parameter"}
+    assert starts["section[1].rest_length"] == 0.26 and starts["section[1].damping[1]"] == 70.0
+    assert starts["section[1].damping[2]"] == 50.0

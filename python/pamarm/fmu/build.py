@@ -176,6 +176,8 @@ def _normalized(key: str, value):
         return float(f"{value:.15g}")
     if isinstance(value, (list, tuple)):
         return type(value)(_normalized(key, item) for item in value)
+    if isinstance(value, dict):   # a table of values (the arm's parameters), keys sorted
+        return {name: _normalized(name, value[name]) for name in sorted(value)}
     return value
 
 

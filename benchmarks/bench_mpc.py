@@ -6,10 +6,11 @@ Prints the tip tracking error after the first lap (from 4 s: RMS, max, mean; at 
 the error in the second after the payload step and in the last lap, the MPC's solve time
 per sample (median, 99th percentile, max over every sample of the run; wall clock, and
 the thread's CPU time, which the other processes of a loaded machine do not inflate) and
-the machine's load. With --compare it also runs the quasi-static prediction model and qpOASES in place of
-the box QP (the choices the defaults were measured against). Goals (issue 15): RMS < 2 mm,
+the machine's load. With --compare it also runs the quasi-static prediction model and
+qpOASES in place of the box QP, with --horizons other horizons and numbers of set-point
+moves (the choices the defaults were measured against). Goals (issue 15): RMS < 2 mm,
 median < 10 ms, 99th percentile < 20 ms. Prints figures; no limits.
-Run: .venv/bin/python benchmarks/bench_mpc.py [--compare]
+Run: .venv/bin/python benchmarks/bench_mpc.py [--compare] [--horizons]
 """
 
 import argparse
@@ -25,6 +26,8 @@ from pamarm.scenarios.runner import run_scenario
 from pamarm.units import quantity
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "mpc_track.toml"
+HORIZONS = [(8, 4), (10, 3), (12, 4), (15, 5), (25, 6), (15, 15)]
+"""(horizon, moves) of --horizons, beside the default 10 samples and 5 moves."""
 
 
 def rms(values) -> float:
@@ -80,11 +83,17 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--compare", action="store_true",
                         help="also run the quasi-static model and qpOASES")
+    parser.add_argument("--horizons", action="store_true",
+                        help="also run other horizons and numbers of set-point moves")
     arguments = parser.parse_args()
     show("mpc_track (inertial model, box QP)", run({}))
     if arguments.compare:
         show("mpc_track, quasi-static model", run({"blocks.mpc.model": "quasi_static"}))
         show("mpc_track, qpOASES", run({"blocks.mpc.qp_solver": "qpoases"}))
+    if arguments.horizons:
+        for horizon, moves in HORIZONS:
+            show(f"mpc_track, horizon {horizon} samples, {moves} moves",
+                 run({"blocks.mpc.horizon": horizon, "blocks.mpc.moves": moves}))
 
 
 if __name__ == "__main__":

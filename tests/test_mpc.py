@@ -246,12 +246,13 @@ def _far_start(plant, step_limit):
 def test_the_trust_region_brings_a_far_start_onto_the_circle(plant):
     """525 mm from a reachable circle: with the default 50 kPa step limit the tip is on the
     circle within 1.2 s; without one (621 kPa) the first Gauss-Newton steps saturate the set
-    points and flail the arm (measured: the integration fails, the PAMs driven past their
-    range)."""
+    points and swing the arm further (measured: 88 mm against 48 mm after the first 0.2 s,
+    1.25 mm against 0.14 mm off at the end; at a 15-sample horizon the arm was driven past
+    its PAMs' range and the integration failed)."""
     errors = _far_start(plant, 50e3)
     assert errors[0] > 0.5 and max(errors[-10:]) < 1e-3
     unlimited = _far_start(plant, 621e3)
-    assert unlimited is None or max(unlimited[-10:]) > 10e-3
+    assert unlimited is None or max(unlimited[10:]) > 1.5 * max(errors[10:])
 
 
 def test_a_jacobi_master_is_refused(tmp_path):
@@ -282,8 +283,8 @@ def test_settings_refuse_bad_values_naming_the_field():
 
 def test_mpc_tracks_the_circle_and_recovers_from_a_payload_step(tmp_path):
     """A short mpc_track: converge from hanging in 1 s, track, a 100 g payload at 1.6 s.
-    Bounds with margin over what was measured (the tip within 0.49 mm of the target over
-    1.0-1.6 s, 3.6 mm peak after the step, 0.51 mm over 2.3-2.6 s)."""
+    Bounds with margin over what was measured (the tip within 0.18 mm of the target over
+    1.0-1.6 s, 2.4 mm peak after the step, 0.38 mm over 2.3-2.6 s)."""
     scenario = load_scenario(SCENARIO).override({
         "master.stop_time": "2.6s", "blocks.load.time": "1.6s", "blocks.mpc.tracking_from": "1s"})
     reports = []

@@ -54,8 +54,9 @@ class NativeFunction:
     """A CasADi Function's generated C, compiled once (shared_library) and called through
     ctypes on preallocated numpy buffers: CasADi's own call from Python converts every
     argument and result to and from DM, which costs more than evaluating a mid-sized
-    Function (measured for the MPC's stage Function: 1.0 ms of conversions on a 1.2 ms call).
-    Inputs and outputs must be dense; results are column-major copies of the buffers."""
+    Function (measured for the MPC's 15-sample stage Function: 1.0 ms of conversions on a
+    1.2 ms call). Inputs and outputs must be dense; results are column-major copies of the
+    buffers."""
 
     def __init__(self, function: ca.Function, part: str, flags=("-O1",)):
         name = function.name()

@@ -71,7 +71,7 @@ class MpcSettings:
     SQP iterations at the first sample (later samples take one)."""
 
     dt: float = 0.02
-    horizon: int = 15
+    horizon: int = 10
     moves: int = 5
     time_constant: float = 0.05
     model: str = "inertial"

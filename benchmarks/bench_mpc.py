@@ -3,7 +3,8 @@
 
 Prints the tip tracking error after the first lap (from 4 s: RMS, max, mean; at the MPC's
 20 ms samples, from the block's report, and at every 10 ms output row against the circle),
-the error in the second after the payload step and in the last lap, the MPC's solve time
+the error in the second after the payload step and in the last lap, how closely the
+chambers follow the MPC's pressure model over a sample, the MPC's solve time
 per sample (median, 99th percentile, max over every sample of the run; wall clock, and
 the thread's CPU time, which the other processes of a loaded machine do not inflate) and
 the machine's load. With --compare it also runs the quasi-static prediction model and
@@ -54,9 +55,27 @@ def run(overrides: dict) -> dict:
         chosen = error[(t >= start - 1e-9) & (t < stop - 1e-9)]
         return rms(chosen), float(chosen.max())
 
+    settings, _, _, _ = mpc_parameters(scenario, block.name, block.options)
     return {"report": report, "after_first_lap": window(report["tracking"]["from_s"], t[-1] + 1),
             "after_step": window(step, step + 1.0), "last_lap": window(t[-1] - 4.0, t[-1] + 1),
+            "pressure_model": pressure_model_error(frame, block.name, settings),
             "wall": runs[0][1].stats["wall_time"]}
+
+
+def pressure_model_error(frame, name, settings):
+    """How closely the chambers follow the MPC's pressure model over one sample: the gauge
+    pressure at each sample against P_k a + (1 - a) u_k from the previous sample's pressure
+    and set point (a = exp(-dt / tau)); RMS and max over every chamber and sample (Pa).
+    Why the MPC sets pressure set points rather than valve commands: this is all the model
+    error the pressure loops leave."""
+    t = frame["time"].to_numpy()
+    samples = np.isclose(np.mod(t + 1e-9, settings.dt), 0.0, atol=1e-6)
+    chambers = sorted(c for c in frame.columns if c.startswith("chamber") and c.endswith(".p_gauge"))
+    pressure = frame[chambers].to_numpy()[samples]
+    set_points = frame[[f"{name}.p_set[{k}]" for k in range(1, len(chambers) + 1)]].to_numpy()[samples]
+    a = np.exp(-settings.dt / settings.time_constant)
+    error = pressure[1:] - (a * pressure[:-1] + (1.0 - a) * set_points[:-1])
+    return rms(error), float(np.abs(error).max())
 
 
 def show(label: str, figures: dict) -> None:
@@ -76,7 +95,10 @@ def show(label: str, figures: dict) -> None:
           f"(wall clock); CPU time median {timing['cpu_median_s'] * 1e3:.2f} ms, 99th percentile "
           f"{timing['cpu_p99_s'] * 1e3:.2f} ms; its QP alone (CPU) median "
           f"{timing['qp_cpu_median_s'] * 1e3:.3f} ms, 99th percentile {timing['qp_cpu_p99_s'] * 1e3:.3f} ms")
-    print(f"  payload estimate {report['payload_estimate_kg'] * 1e3:.1f} g (true 100 g)")
+    model_rms, model_max = figures["pressure_model"]
+    print(f"  payload estimate {report['payload_estimate_kg'] * 1e3:.1f} g (true 100 g); chambers "
+          f"against the MPC's pressure model over one sample: RMS {model_rms / 1e3:.3f} kPa, "
+          f"max {model_max / 1e3:.2f} kPa")
 
 
 def main():

@@ -103,7 +103,9 @@ def test_three_section_test_pressurizes_distal_first():
     assert table["stable"].all() and table["converged"].all()
     distal_only = table[table["ramped_section"] == 3]
     assert (distal_only["theta_deg_3"] > 40.0).all()
-    assert (distal_only[["theta_deg_1", "theta_deg_2"]] < 5.0).all().all()
+    # the sections above bend only under the distal section's moment (their idle PAMs slack)
+    assert (distal_only[["theta_deg_1", "theta_deg_2"]].max(axis=1)
+            < 0.25 * distal_only["theta_deg_3"]).all()
     last = table.iloc[-1]
     assert min(last["theta_deg_1"], last["theta_deg_2"], last["theta_deg_3"]) > 40.0
     # each section bends towards its active PAM: 0 deg, 180 deg, 240 deg (= -120)

@@ -11,6 +11,7 @@ from pamarm.fmu import build_fmu
 from pamarm.fmu.check import OpenFmu
 from pamarm.pam.models import force
 from pamarm.pam.geometry import internal_volume
+from pamarm.pam.metrics import free_length
 from pamarm.pam.presets import load_preset
 from pamarm.units import P_ATM
 
@@ -82,6 +83,21 @@ def test_bad_inputs_give_an_error_status_and_a_message(gaylord_fmu, bad):
         assert any(status == 3 and expected in message for status, message in instance.messages)
     finally:
         instance.free()
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_fmu_pam_is_slack_past_free_contraction(model):
+    """A braided contractile PAM cannot push: 2 mm past the law's free contraction the law
+    pushes (F < 0) and the FMU gives exactly 0; 2 mm before it the FMU gives the law's force."""
+    path = build_fmu("pam_actuator", 2, model=model)
+    preset = load_preset("small_contractile_1cm")
+    P = 300e3
+    L_free = free_length(preset, P, model)
+    for L, expected in ((L_free - 2e-3, 0.0), (L_free + 2e-3, force(preset, L_free + 2e-3, P, model))):
+        result = simulate_fmu(str(path), fmi_type="CoSimulation", stop_time=0.02,
+                              start_values={"L": L, "p": P_ATM + P})
+        assert result["F"][-1] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+    assert force(preset, L_free - 2e-3, P, model) < -0.5
 
 
 def test_two_pam_laws_disagree_on_a_thick_bladder():

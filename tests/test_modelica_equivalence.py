@@ -14,7 +14,7 @@ from pamarm.components.pneumatics import (chamber_component, compressor_supply_c
                                           regulated_supply_component)
 from pamarm.modelica import translate
 from pamarm.modelica.equivalence import Reference, compare, pam_modifiers
-from pamarm.pam import force
+from pamarm.pam.actuator import actuator_force
 from pamarm.pam.geometry import internal_volume
 from pamarm.pam.parameters import PamParameters
 from pamarm.pam.presets import load_preset
@@ -74,7 +74,7 @@ def test_supplies_equal_casadi_components():
 
 
 def _pam_reference(model, thickness_term=False):
-    """PAM force and volume of pamarm.pam as Functions of (L, p) and the PAM parameters."""
+    """PAM actuator force and volume of pamarm.pam as Functions of (L, p) and the PAM parameters."""
     names = ["L0", "R0", "t0", "theta0", "P_DB", *[f"E{i}I" for i in range(1, 6)],
              *[f"E{i}S" for i in range(1, 6)], "c10", "c01"]
     p = ca.SX.sym("p", len(names))
@@ -87,7 +87,7 @@ def _pam_reference(model, thickness_term=False):
         thickness_term=thickness_term, c10=sym["c10"], c01=sym["c01"])
     u = ca.SX.sym("u", 2)
     L, p_abs = u[0], u[1]
-    y = ca.vertcat(force(pam, L, p_abs - P_ATM, model), internal_volume(pam, L))
+    y = ca.vertcat(actuator_force(pam, L, p_abs - P_ATM, model), internal_volume(pam, L))
     x = ca.SX(0, 1)
     start = {n: v for n, v in pam_modifiers(PAM).items() if n in names}
     start.update(L=0.95 * PAM.rest_length, p=P_ATM + 3e5)

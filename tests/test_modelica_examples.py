@@ -15,7 +15,7 @@ from pamarm.arm.description import default_arm
 from pamarm.arm.dynamics import ArmModel
 from pamarm.modelica import generate, translate
 from pamarm.plant import ActuatedArm
-from pamarm.pam import force
+from pamarm.pam.actuator import actuator_force
 from pamarm.pam.geometry import internal_volume
 from pamarm.pneumatics.gas import R_AIR, T_ROOM
 from pamarm.units import P_ATM
@@ -55,7 +55,7 @@ def test_pam_isometric_example_matches_casadi_components():
     # mass conservation in both: delivered by the supply = gained by the chamber
     assert abs(reference[-1, 2] - reference[-1, 3]) < 1e-9 * reference[-1, 3]
     force_modelica = [model.variable("pam.F", x, [], model.parameter_values) for x in traj[-3:]]
-    force_casadi = [force(pam, L, x[1] - P_ATM) for x in reference[-3:]]
+    force_casadi = [actuator_force(pam, L, x[1] - P_ATM) for x in reference[-3:]]
     assert np.allclose(force_modelica, force_casadi, rtol=TRAJECTORY_TOLERANCE)
 
 
@@ -97,9 +97,11 @@ def test_section_arm_through_valves_matches_actuated_arm():
     for group in layout.parts.values():
         assert _close(traj[:, order][:, group], reference[:, group]) < TRAJECTORY_TOLERANCE
     pressures, lengths = reference[:, layout.p], reference[:, layout.q]
-    # the commanded valve fills its PAM towards the supply, the exhausting one stays vented
+    # the commanded valve fills its PAM towards the supply; the exhausting one, stretched by
+    # the contracting PAM against the ossicle stack (its gas compressed), stays near ambient
     assert pressures[-1, 0] > P_ATM + 0.9 * (generate.EXAMPLE_SUPPLY - P_ATM)
-    assert pressures[-1, 2] < P_ATM + 1e4
+    assert lengths[-1, 2] > 0.0
+    assert pressures[-1, 2] < P_ATM + 0.1 * (generate.EXAMPLE_SUPPLY - P_ATM)
     # mass balance of each isothermal chamber: gained mass = p V / (R T) - p0 V0 / (R T)
     pam = plant.model.pams[0]
     for k in range(n):

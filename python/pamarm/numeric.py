@@ -41,6 +41,9 @@ sin = _unary(ca.sin, np.sin)
 cos = _unary(ca.cos, np.cos)
 tan = _unary(ca.tan, np.tan)
 asin = _unary(ca.asin, np.arcsin)
+acos = _unary(ca.acos, np.arccos)
+tanh = _unary(ca.tanh, np.tanh)
+exp = _unary(ca.exp, np.exp)
 
 
 def where(condition, if_true, if_false):
@@ -67,6 +70,31 @@ def fmin(a, b):
 def clip(x, lower, upper):
     """Elementwise clamp of x to [lower, upper]."""
     return fmin(fmax(x, lower), upper)
+
+
+def smooth_ramp(x, width):
+    """max(x, 0) with its corner replaced by a C2 quintic on [0, width].
+
+    0 for x <= 0, x for x >= width, width u^3 (6 - 8u + 3u^2) with u = x / width between:
+    value, slope and curvature match at both ends, the ramp is monotone, never above x and
+    positive for every x > 0 (so its zero set is exactly x <= 0). Used for the dead band
+    (Seed Eq. 2.3), slack PAMs and the law's length range (pamarm.pam.actuator).
+    """
+    u = x / width
+    blend = width * u ** 3 * (6.0 - 8.0 * u + 3.0 * u * u)
+    return where(x <= 0.0, 0.0 * x, where(x >= width, x, blend))
+
+
+def smooth_hinge(x, width):
+    """max(x, 0) smoothed with a slope that rises monotonically from 0 to 1 (C2).
+
+    0 for x <= 0, width (u^3 - u^4 / 2) with u = x / width on [0, width], x - width / 2
+    above. Unlike smooth_ramp its slope never exceeds 1, so L - smooth_hinge(L - b, w) is a
+    monotone clamp of L at b + w / 2 (the actuator's length range, pamarm.pam.actuator).
+    """
+    u = x / width
+    blend = width * u ** 3 * (1.0 - 0.5 * u)
+    return where(x <= 0.0, 0.0 * x, where(x >= width, x - 0.5 * width, blend))
 
 
 def power(x, exponent):

@@ -16,30 +16,31 @@ model ForceBalancePAM "PAM force balance with a polynomial bladder law (Seed Eqs
   parameter Units.PressureSlope E4S = 0 "Slope, power 4";
   parameter Units.PressureSlope E5S = 0 "Slope, power 5";
   Units.Pressure P_corr "Corrected pressure P' = P - P_DB above the dead band (Seed Eq. 2.3)";
-  Units.Length t "Bladder thickness t = R - sqrt(R^2 - V_B/(pi L)) (Seed Eq. 3.9)";
-  Real eps_z(unit="1") "Axial strain L/L0 - 1 (Seed Eqs. 2.10, 3.4)";
+  Units.Length t "Bladder thickness t = R - sqrt(R^2 - V_B/(pi Lc)) (Seed Eq. 3.9)";
+  Real eps_z(unit="1") "Axial strain Lc/L0 - 1 (Seed Eqs. 2.10, 3.4)";
   Real eps_c(unit="1") "Circumferential strain (R - t/2)/(R0 - t0/2) - 1 (Seed Eq. 2.11)";
   Units.Stress sigma_z "Axial bladder stress (Seed Eq. 2.12)";
   Units.Stress sigma_c "Circumferential bladder stress (Seed Eq. 2.12)";
-  Units.Area hoop_lever "t L^2/(2 pi R N^2)";
+  Units.Area hoop_lever "t Lc^2/(2 pi R N^2)";
 equation
-  P_corr = PAMArm.PAM.Functions.correctedPressure(P, P_DB, deadband_width);
-  t = R - sqrt(R*R - V_B/(pi*L));
-  eps_z = L/L0 - 1;
+  P_corr = PAMArm.PAM.Functions.smoothRamp(P - P_DB, deadband_width);
+  t = R - sqrt(R*R - V_B/(pi*Lc));
+  eps_z = Lc/L0 - 1;
   eps_c = (R - 0.5*t)/(R0 - 0.5*t0) - 1;
   sigma_z = (E1I + E1S*P)*eps_z + (E2I + E2S*P)*eps_z^2 + (E3I + E3S*P)*eps_z^3
           + (E4I + E4S*P)*eps_z^4 + (E5I + E5S*P)*eps_z^5;
   sigma_c = (E1I + E1S*P)*eps_c + (E2I + E2S*P)*eps_c^2 + (E3I + E3S*P)*eps_c^3
           + (E4I + E4S*P)*eps_c^4 + (E5I + E5S*P)*eps_c^5;
-  hoop_lever = t*L*L/(2*pi*R*N*N);
-  F = P_corr*(3*L*L - B*B)/(4*pi*N*N)
-    + (if thickness_term then P_corr*(V_B/L - hoop_lever) else 0)
-    + sigma_z*V_B/L - sigma_c*hoop_lever;
+  hoop_lever = t*Lc*Lc/(2*pi*R*N*N);
+  F_law = P_corr*(3*Lc*Lc - B*B)/(4*pi*N*N)
+    + (if thickness_term then P_corr*(V_B/Lc - hoop_lever) else 0)
+    + sigma_z*V_B/Lc - sigma_c*hoop_lever;
   annotation(Documentation(info="<html><p>F = P'(3L^2 - B^2)/(4 pi N^2)
 + P'(V_B/L - t L^2/(2 pi R N^2)) + sigma_z V_B/L - sigma_c t L^2/(2 pi R N^2) (Seed Eq. 2.4);
 without the second term when thickness_term = false (Seed Eqs. 3.2, 5.1; the seed's Table
 3.2 bladder parameters were identified with that form, DESIGN slip 8). The stresses follow
 sigma = sum_i (E_iI + E_iS P) eps^i (Seed Eq. 2.12) with the gauge pressure P; the pressure
-terms use the corrected pressure P' of Seed Eq. 2.3. Mirrors
+terms use the corrected pressure P' of Seed Eq. 2.3. The law is taken at the clamped
+length Lc of PartialPAM. Mirrors
 pamarm.pam.force_balance.force_balance_force.</p></html>"));
 end ForceBalancePAM;

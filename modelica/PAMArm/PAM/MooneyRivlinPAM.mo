@@ -22,8 +22,8 @@ model MooneyRivlinPAM "PAM with a thick-walled Mooney-Rivlin bladder (Seed Eqs. 
   constant Real w7 = 0.22238103445337443 "Gauss-Legendre weight 7";
   constant Real x8 = 0.9602898564975362 "Gauss-Legendre node 8 on [-1, 1]";
   constant Real w8 = 0.10122853629037706 "Gauss-Legendre weight 8";
-  Real lambda(unit="1") "Axial stretch L/L0 (Seed Eq. 4.3)";
-  Units.Length r "Inner bladder radius sqrt(R^2 - V_B/(pi L)) (Seed Eq. 4.25, text)";
+  Real lambda(unit="1") "Axial stretch Lc/L0 (Seed Eq. 4.3, at the clamped length of PartialPAM)";
+  Units.Length r "Inner bladder radius sqrt(R^2 - V_B/(pi Lc)) (Seed Eq. 4.25, text)";
   Units.Area C_r "Incompressibility constant r^2 - (R0 - t0)^2/lambda (Seed Eq. 4.7)";
   Units.Length half "Half wall thickness (R - r)/2 of the quadrature map";
   Units.Length a1 "Wall radius at node 1";
@@ -54,11 +54,11 @@ model MooneyRivlinPAM "PAM with a thick-walled Mooney-Rivlin bladder (Seed Eqs. 
   Real int_a2_g(unit="N/m") "Integral of a^2 g over r..R";
   Real int_a_d(unit="N/m") "Integral of a (sigma_z - sigma_a) over r..R";
   Units.Stress sigma_outer "Radial stress at the braid sigma_a(R) (Seed Eq. 4.17)";
-  Real F_phi(unit="N") "Hoop wall force L int sigma_phi da (Seed Eq. 4.21)";
+  Real F_phi(unit="N") "Hoop wall force Lc int sigma_phi da (Seed Eq. 4.21)";
   Units.Force F_z "Axial wall force int 2 pi a sigma_z da (Seed Eq. 4.22 with sigma_z)";
 equation
-  lambda = L/L0;
-  r = sqrt(R*R - V_B/(pi*L));
+  lambda = Lc/L0;
+  r = sqrt(R*R - V_B/(pi*Lc));
   C_r = r*r - (R0 - t0)^2/lambda;
   half = 0.5*(R - r);
   a1 = r + half*(x1 + 1);
@@ -89,9 +89,9 @@ equation
   int_a2_g = half*(w1*a1*a1*g1 + w2*a2*a2*g2 + w3*a3*a3*g3 + w4*a4*a4*g4 + w5*a5*a5*g5 + w6*a6*a6*g6 + w7*a7*a7*g7 + w8*a8*a8*g8);
   int_a_d = half*(w1*a1*d1 + w2*a2*d2 + w3*a3*d3 + w4*a4*d4 + w5*a5*d5 + w6*a6*d6 + w7*a7*d7 + w8*a8*d8);
   sigma_outer = -P + int_g;
-  F_phi = L*(R*sigma_outer + P*r);
+  F_phi = Lc*(R*sigma_outer + P*r);
   F_z = pi*(R*R*sigma_outer + r*r*P) - pi*int_a2_g + 2*pi*int_a_d;
-  F = F_z - P*pi*r*r + (P*r*L*L - F_phi*L)/(2*pi*N*N*R);
+  F_law = F_z - P*pi*r*r + (P*r*Lc*Lc - F_phi*Lc)/(2*pi*N*N*R);
   annotation(Documentation(info="<html><p>The bladder (rest radii R0 - t0 .. R0) is
 stretched by lambda = L/L0 (Seed Eq. 4.3); incompressibility maps a rest radius A to
 a^2 = A^2/lambda + C_r (Seed Eq. 4.7). Equilibrium d(a sigma_a)/da = sigma_phi gives

@@ -37,7 +37,13 @@ class SectionDescription:
     divider_centre_offset (m, from the end of the bending section to the divider's CoG),
     divider_radius (m, for the optional rotational inertia of a solid cylinder).
     ossicles: bending limit present; ossicle_limit_angle (rad, ~45 deg, Sec. 5.2),
-    ossicle_stiffness (N m/rad once engaged), ossicle_transition (rad, smoothing width).
+    ossicle_stiffness (N m/rad once engaged), ossicle_transition (rad, smoothing width);
+    the stack's axial contact (pamarm.arm.ossicles): ossicle_stack_stiffness (N/m once
+    engaged), ossicle_stack_transition (m, compliant engagement width), ossicle_stack_gap
+    (m, rest length minus stack length: > 0 a stack shorter than the PAMs, < 0 a stack
+    that pre-stretches them; the seed gives no number). pam_confinement: the buckling load
+    of an unbraced PAM's tube inside its braid in units of the free tube's Euler load
+    (pamarm.arm.buckling; calibrated on seed Sec. 5.5).
     """
 
     rest_length: float = 0.27
@@ -53,6 +59,10 @@ class SectionDescription:
     ossicle_limit_angle: float = math.pi / 4.0
     ossicle_stiffness: float = 20.0
     ossicle_transition: float = 0.05
+    ossicle_stack_stiffness: float = 2.0e4
+    ossicle_stack_transition: float = 1.0e-3
+    ossicle_stack_gap: float = 0.0
+    pam_confinement: float = 13.0
 
     def __post_init__(self):
         _validate_section({f.name: getattr(self, f.name) for f in fields(self)}, "section")
@@ -79,6 +89,8 @@ _SECTION_DIMENSIONS = {
     "divider_mass": "mass", "divider_length": "length", "divider_centre_offset": "length",
     "divider_radius": "length", "ossicle_limit_angle": "angle",
     "ossicle_stiffness": "dimensionless", "ossicle_transition": "angle",
+    "ossicle_stack_stiffness": "dimensionless", "ossicle_stack_transition": "length",
+    "ossicle_stack_gap": "length", "pam_confinement": "dimensionless",
 }
 
 
@@ -119,13 +131,18 @@ def _validate_section(v: dict, prefix: str) -> None:
     holding CasADi symbols (the tunable parameters of the arm FMU, whose ranges the FMU
     checks) are not validated."""
     for name in ("rest_length", "radius", "divider_radius", "ossicle_limit_angle",
-                 "ossicle_transition"):
+                 "ossicle_transition", "ossicle_stack_transition", "pam_confinement"):
         if not is_symbolic(v[name]):
             require_positive(f"{prefix}.{name}", v[name])
     for name in ("mass", "divider_mass", "divider_length", "divider_centre_offset",
-                 "ossicle_stiffness"):
+                 "ossicle_stiffness", "ossicle_stack_stiffness"):
         if not is_symbolic(v[name]):
             require_nonnegative(f"{prefix}.{name}", v[name])
+    if not is_symbolic(v["ossicle_stack_gap"], v["rest_length"]):
+        require_finite(f"{prefix}.ossicle_stack_gap", v["ossicle_stack_gap"])
+        if v["ossicle_stack_gap"] >= v["rest_length"]:
+            raise InputError(f"{prefix}.ossicle_stack_gap", v["ossicle_stack_gap"],
+                             f"a gap below the rest length {v['rest_length']} m")
     if not is_symbolic(v["divider_centre_offset"], v["divider_length"]) \
             and v["divider_centre_offset"] > v["divider_length"]:
         raise InputError(f"{prefix}.divider_centre_offset", v["divider_centre_offset"],

@@ -9,8 +9,11 @@ V = -sum m g . p (DESIGN slip 6) plus the ossicle potential, and
     M(q) q'' + C(q, q') q' + G(q) = -F(L, P) - D q'
 
 with C from the Christoffel symbols (Seed Eq. 6.27; DESIGN slip 7: C is not damping),
-G = dV/dq (Seed Eq. 6.31), F the PAM tension (pamarm.pam.models.force) and D optional
-viscous damping. Everything is built once as CasADi SX and exposed as ca.Function.
+G = dV/dq (Seed Eq. 6.31), F the PAM tension (pamarm.pam.actuator: the seed's law, slack
+past free contraction, defined at every length) and D optional viscous damping. V also
+holds the structure: the ossicles' bending limit and stack contact (pamarm.arm.ossicles)
+and the buckling tubes of unbraced PAMs (pamarm.arm.buckling). Everything is built once as
+CasADi SX and exposed as ca.Function.
 """
 
 from functools import cached_property
@@ -20,13 +23,14 @@ import numpy as np
 
 from ..errors import InputError, require_bool, require_finite, require_integer, require_nonnegative
 from ..numeric import is_symbolic
-from ..pam.models import check_model, force
+from ..pam.actuator import actuator_force, extended_force
+from ..pam.models import check_model
 from ..pam.parameters import PamParameters
 from ..pam.presets import load_preset
-from .buckling import buckling_load, unbraced_tension
+from .buckling import column_potential
 from .description import PAMS_PER_SECTION, ArmDescription
 from .kinematics import arc_position, chain, payload_position
-from .ossicles import ossicle_potential
+from .ossicles import ossicle_potential, stack_potential
 from ..units import P_ATM
 
 DEFAULT_DAMPING = 50.0
@@ -64,8 +68,13 @@ class ArmModel:
     presets). parameters: the SX symbols that description, pams and damping may hold in
     place of numbers (the arm FMU's tunable parameters, pamarm.components.arm_parameters);
     every Function then takes them as its last input, "parameters".
-    buckling: PAMs of sections without ossicles cannot push beyond their Euler load
-    (pamarm.arm.buckling; the seed's reason for the ossicles, Sec. 5.2).
+    slack: the braids cannot push (pamarm.pam.actuator.actuator_force; False: the seed's
+    law extrapolated past free contraction, pamarm.pam.actuator.extended_force).
+    contact: the ossicle stack's axial contact in sections with ossicles (pamarm.arm.ossicles).
+    buckling: the PAMs of sections without ossicles carry compression as buckling latex
+    tubes (pamarm.arm.buckling; the seed's reason for the ossicles, Sec. 5.2).
+    With slack, contact and buckling off the model is the seed's constant-curvature model
+    with PAMs that push as the law extrapolates.
 
     Functions (SX, attributes): mass_matrix(q), coriolis(q, qd), kinetic_energy(q, qd)
     (payload inertia at description.payload_mass), mass_matrix_payload(q, payload),
@@ -78,7 +87,7 @@ class ArmModel:
     def __init__(self, description: ArmDescription, *, kinetic: str = "lumped",
                  divider_rotation: bool = False, damping=0.0,
                  quadrature_nodes: int = QUADRATURE_NODES, buckling: bool = False,
-                 pams=None, parameters=None):
+                 pams=None, parameters=None, slack: bool = True, contact: bool = True):
         if not isinstance(description, ArmDescription):
             raise InputError("description", type(description).__name__, "an ArmDescription")
         if kinetic not in KINETIC_MODELS:
@@ -89,6 +98,8 @@ class ArmModel:
         self.kinetic = kinetic
         self.divider_rotation = divider_rotation
         self.buckling = require_bool("buckling", buckling)
+        self.slack = require_bool("slack", slack)
+        self.contact = require_bool("contact", contact)
         self.quadrature_nodes = quadrature_nodes
         self.n_q = description.n_q
         self.damping = self._damping_vector(damping)
@@ -242,30 +253,39 @@ class ArmModel:
             weighted = weighted + section.mass * pose.centroid \
                 + section.divider_mass * pose.divider_centre
         weighted = weighted + self._payload * payload_position(self.description, self._poses)
-        energy = -ca.dot(g, weighted)
-        for section, pose in zip(self.description.sections, self._poses):
+        return -ca.dot(g, weighted) + self._structure_potential()
+
+    def _structure_potential(self):
+        """Energy of each section's structure: the ossicles' bending limit and, with contact,
+        their stack; with buckling, the tubes of the PAMs no ossicles brace."""
+        energy = 0.0
+        for i, (section, pose) in enumerate(zip(self.description.sections, self._poses)):
             if section.ossicles:
                 bx, by = pose.bending
                 energy = energy + ossicle_potential(
                     bx * bx + by * by, section.ossicle_limit_angle,
                     section.ossicle_stiffness, section.ossicle_transition)
+                if self.contact:
+                    energy = energy + stack_potential(
+                        pose.h, section.rest_length - section.ossicle_stack_gap,
+                        section.ossicle_stack_stiffness, section.ossicle_stack_transition)
+            elif self.buckling:
+                for j in range(PAMS_PER_SECTION):
+                    energy = energy + column_potential(self.pams[i],
+                                                       self._q[PAMS_PER_SECTION * i + j],
+                                                       section.pam_confinement)
         return energy
 
     def _pam_force_expr(self, pressure):
-        """Tension of every PAM at L_ij = h_i0 + q_ij and gauge pressure P_ij (N).
-
-        With buckling=True a PAM of a section without ossicles buckles instead of pushing
-        (pamarm.arm.buckling, Seed Sec. 5.2).
-        """
+        """Tension of every PAM at L_ij = h_i0 + q_ij and gauge pressure P_ij (N): the
+        actuator force (slack braid) or, with slack=False, the law extrapolated."""
+        law = actuator_force if self.slack else extended_force
         forces = []
         for i, section in enumerate(self.description.sections):
-            critical = buckling_load(self.pams[i])
             for j in range(PAMS_PER_SECTION):
                 k = PAMS_PER_SECTION * i + j
-                tension = force(self.pams[i], section.rest_length + self._q[k],
-                                pressure[k], self.description.pam_model)
-                braced = section.ossicles or not self.buckling
-                forces.append(tension if braced else unbraced_tension(tension, critical))
+                forces.append(law(self.pams[i], section.rest_length + self._q[k],
+                                  pressure[k], self.description.pam_model))
         return ca.vertcat(*forces)
 
     def _at_description_payload(self, expression):

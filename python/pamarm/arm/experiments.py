@@ -8,19 +8,73 @@ and the workspace area with and without ossicles (Sec. 6.3.2, Fig. 6.11).
 
 import numpy as np
 import pandas as pd
+from scipy.optimize import brentq
 
-from ..errors import InputError
+from ..errors import InputError, NoSolutionError
 from .description import PAMS_PER_SECTION, default_arm, with_ossicles
 from .statics import P_MAX_GAUGE, PressureRamp
-from .workspace import SEED_SHRINK, SEED_WORKSPACE_LOADS, combinations, workspace
+from .workspace import (SEED_SHRINK, SEED_WORKSPACE_LOADS, bounded_region, combinations,
+                        workspace)
 
 SEED_BENDING_LOADS = (0.0, 0.050, 0.110, 0.170, 0.250, 0.310, 0.390, 0.450, 1.134, 2.268)
 """Added loads (kg) of the single-section experiment, Seed Sec. 5.4 / Fig. 5.8."""
 
 
+SEED_BARE_CAPACITY = (0.5, np.radians(30.0))
+"""One section without ossicles bends 30 deg with 500 g (Seed Ch. 7: "introducing ossicles
+increased the load capacity from 500 g to 2258 g while bending 30 deg")."""
+
+SEED_OSSICLE_CAPACITY = (2.258, np.radians(30.0))
+"""The same section with ossicles: 2258 g at 30 deg (same sentence)."""
+
+SEED_PAIR = (1.134, np.radians(40.0), np.radians(30.0))
+"""Sec. 5.5: with 1134 g over 40 deg with ossicles, under 30 deg without."""
+
+SEED_SHRINK_SWEEP = tuple(np.round(np.linspace(0.0, 1.0, 11), 3))
+"""Shrink factors of the seed's sweep (Sec. 6.3.2: "from s = 0 to s = 1"; its step is not
+given, 0.1 here); the unloaded area ratio averaged over it was 1.15."""
+
+
 def _model(description):
     from .dynamics import ArmModel
     return ArmModel(description, buckling=True)
+
+
+def largest_angle(description, payload, pressures=None, active: int = 0) -> float:
+    """Largest bending angle (rad) of a one-section arm while PAM `active` is ramped 0-621 kPa
+    (28 steps, as bending_experiment) with `payload` at the tip plate."""
+    pressures = np.linspace(0.0, P_MAX_GAUGE, 28)[1:] if pressures is None else pressures
+    ramp, best = PressureRamp(_model(description), payload), 0.0
+    for pressure in pressures:
+        vector = np.zeros(PAMS_PER_SECTION)
+        vector[active] = pressure
+        solution = ramp.advance(vector)
+        if solution.converged:
+            best = max(best, float(solution.theta[0]))
+    return best
+
+
+def with_confinement(description, confinement: float):
+    """The arm with every section's pam_confinement set (pamarm.arm.buckling)."""
+    return description.replace(sections=tuple(s.replace(pam_confinement=confinement)
+                                              for s in description.sections))
+
+
+def calibrate_confinement(description=None, capacity=SEED_BARE_CAPACITY) -> float:
+    """The pam_confinement at which the bare section's largest angle with the capacity load
+    is the seed's (500 g at 30 deg, Ch. 5 only): Brent's method on log(confinement) in
+    [1, 1000]. NoSolutionError when no confinement in that range reaches it."""
+    load, angle = capacity
+    bare = with_ossicles(default_arm(1) if description is None else description, False)
+
+    def excess(log_confinement):
+        return largest_angle(with_confinement(bare, float(np.exp(log_confinement))), load) - angle
+
+    low, high = 0.0, np.log(1000.0)
+    if excess(low) > 0.0 or excess(high) < 0.0:
+        raise NoSolutionError(f"no pam_confinement in [1, 1000] bends the bare section "
+                              f"{np.degrees(angle):g} deg with {load * 1e3:g} g")
+    return float(np.exp(brentq(excess, low, high, xtol=1e-4)))
 
 
 def bending_experiment(description=None, loads=SEED_BENDING_LOADS, pressures=None,
@@ -165,3 +219,51 @@ def ossicle_area_ratio(description=None, loads=SEED_WORKSPACE_LOADS, *, n_steps:
                      "ratio": area_with / area_without if area_without > 0 else float("inf"),
                      "unconverged": pair[True].unconverged + pair[False].unconverged})
     return pd.DataFrame(rows), spaces
+
+
+def ch5_statements(description=None) -> list:
+    """The seed's single-section statements (Sec. 5.5, Ch. 7) against the model: rows of
+    statement, seed, model, holds. The bare capacity is the calibration target of
+    pam_confinement; the others check the model without further fitting."""
+    one = default_arm(1) if description is None else description
+    bare, braced = with_ossicles(one, False), with_ossicles(one, True)
+    load, angle = SEED_BARE_CAPACITY
+    rows = []
+    reached = largest_angle(bare, load)
+    rows.append({"statement": "no ossicles: 500 g reaches 30 deg (calibration)",
+                 "seed": "30 deg", "model": f"{np.degrees(reached):.1f} deg",
+                 "holds": bool(abs(np.degrees(reached - angle)) <= 3.0)})
+    load, angle = SEED_OSSICLE_CAPACITY
+    reached = largest_angle(braced, load)
+    rows.append({"statement": "ossicles: >= 2258 g at 30 deg", "seed": ">= 30 deg at 2258 g",
+                 "model": f"{np.degrees(reached):.1f} deg at 2258 g",
+                 "holds": bool(reached >= angle)})
+    load, above, below = SEED_PAIR
+    with_, without = largest_angle(braced, load), largest_angle(bare, load)
+    rows.append({"statement": "1134 g: over 40 deg with ossicles, under 30 without",
+                 "seed": "> 40 / < 30 deg",
+                 "model": f"{np.degrees(with_):.1f} / {np.degrees(without):.1f} deg",
+                 "holds": bool(with_ > above and without < below)})
+    return rows
+
+
+def ch6_validation(description=None, *, n_steps: int = 8) -> dict:
+    """The Ch. 6 workspace study, unchanged (Sec. 6.3.2, Fig. 6.11): area ratios at each
+    seed load at s = 0.091, the unloaded ratio averaged over the shrink sweep, and the
+    ossicle arm's area at 250 g as a fraction of its unloaded area (seed: 95 %).
+
+    Returns {"table": DataFrame of ossicle_area_ratio, "unloaded_sweep": {s: ratio},
+    "unloaded_mean": float, "kept_250g": float, "workspaces": list}.
+    """
+    table, spaces = ossicle_area_ratio(description, SEED_WORKSPACE_LOADS, n_steps=n_steps)
+    unloaded = {float(s): _area(spaces[0], s) / _area(spaces[1], s) for s in SEED_SHRINK_SWEEP}
+    loads = list(SEED_WORKSPACE_LOADS)
+    heavy = loads.index(0.25)
+    return {"table": table, "unloaded_sweep": unloaded,
+            "unloaded_mean": float(np.mean(list(unloaded.values()))),
+            "kept_250g": float(table["area_ossicles_cm2"][heavy] / table["area_ossicles_cm2"][0]),
+            "workspaces": spaces}
+
+
+def _area(space, shrink) -> float:
+    return float(bounded_region(space.planar, shrink).area)

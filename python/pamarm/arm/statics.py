@@ -182,6 +182,13 @@ def check_pressures(pressures, n_q: int) -> np.ndarray:
     return checked
 
 
+_HANGING_GUESS = 1.0e-4
+"""m: the first guess of every PAM's length change at the hanging pose. The arm hangs, so its
+PAMs are stretched a little; at q = 0 and 0 kPa a slack braid (pamarm.pam.actuator) and the
+ossicle stack are both at the edge of engagement, where the stiffness along the section's
+length vanishes and Newton's first step would be undefined."""
+
+
 class PressureRamp:
     """Continuation in pressure: follows one equilibrium branch as pressures change.
 
@@ -193,7 +200,8 @@ class PressureRamp:
         self.balance = static_balance(model)
         self.payload = require_nonnegative("payload", payload)
         self.pressures = np.zeros(self.balance.n_q)
-        start = np.zeros(self.balance.n_q) if q0 is None else np.asarray(q0, dtype=float)
+        start = np.full(self.balance.n_q, _HANGING_GUESS) if q0 is None \
+            else np.asarray(q0, dtype=float)
         q, converged, iterations, residual = self.balance.solve(self.pressures, self.payload,
                                                                 start)
         if not converged:

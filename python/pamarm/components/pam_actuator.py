@@ -10,7 +10,8 @@ from __future__ import annotations
 import casadi as ca
 
 from ..pam.geometry import braid_angle, braid_length, internal_volume
-from ..pam.models import check_model, force
+from ..pam.actuator import actuator_force
+from ..pam.models import check_model
 from ..pam.parameters import N_POWERS, PamParameters
 from ..pam.presets import load_preset
 from ..units import P_ATM
@@ -60,8 +61,9 @@ def _symbolic_parameters(p: PamParameters, symbols: dict) -> PamParameters:
 def pam_actuator(preset: str = DEFAULT_PRESET, model: str = "gaylord") -> Component:
     """PAM actuator: inputs L (m) and p (Pa absolute); outputs F (N, tension), V (m3), theta.
 
-    F from pamarm.pam.models.force (Seed Eq. 1.1 for gaylord, Eq. 2.4/3.2 force balance,
-    Eq. 4.26 Mooney-Rivlin), V the internal gas volume (Seed Eq. 3.10), theta the braid
+    F from pamarm.pam.actuator.actuator_force: the law (Seed Eq. 1.1 for gaylord, Eq. 2.4/3.2
+    force balance, Eq. 4.26 Mooney-Rivlin) with a slack braid (zero force past free
+    contraction, C2), defined at every length; V the internal gas volume (Seed Eq. 3.10), theta the braid
     angle (Seed Eq. 2.6). Parameters the chosen law does not use are left out.
     """
     check_model(model)
@@ -74,7 +76,7 @@ def pam_actuator(preset: str = DEFAULT_PRESET, model: str = "gaylord") -> Compon
     pam = _symbolic_parameters(base, symbols)
     length, pressure = u[0], u[1]
     gauge = pressure - symbols["p_atm"]
-    outputs = ca.vertcat(force(pam, length, gauge, model), internal_volume(pam, length),
+    outputs = ca.vertcat(actuator_force(pam, length, gauge, model), internal_volume(pam, length),
                          braid_angle(pam, length), 1.0 - length / symbols["rest_length"])
     braid_margin = braid_length(pam) - length
     volume = internal_volume(pam, length)

@@ -11,7 +11,7 @@ thickness term (DESIGN slip 8); `PamParameters.thickness_term` chooses.
 
 import numpy as np
 
-from ..numeric import tan, where
+from ..numeric import smooth_ramp, tan
 from .geometry import bladder_thickness, bladder_volume, braid_length, braid_turns, radius
 from .parameters import N_POWERS, PamParameters
 
@@ -22,16 +22,12 @@ DEADBAND_WIDTH = 1.0e3
 def corrected_pressure(P, P_DB, width=DEADBAND_WIDTH):
     """Corrected pressure P' = P - P_DB above the dead band, 0 below (Seed Eq. 2.3).
 
-    Below P_DB the PAM gives no force (seed Sec. 2.2.1), so P' = max(P - P_DB, 0). The
-    corner is replaced on [P_DB, P_DB + width] by the quintic u^3 (6 - 8u + 3u^2) width,
-    u = (P - P_DB)/width, which matches value, slope and curvature at both ends: P' is
-    C2, monotone, never above P - P_DB, exactly 0 below P_DB and exactly P - P_DB above
-    P_DB + width. IPOPT and FMU directional derivatives see no kink.
+    Below P_DB the PAM gives no force (seed Sec. 2.2.1), so P' = max(P - P_DB, 0), its
+    corner replaced on [P_DB, P_DB + width] by pamarm.numeric.smooth_ramp (C2, monotone,
+    never above P - P_DB, exactly 0 below P_DB and exactly P - P_DB above P_DB + width):
+    IPOPT and FMU directional derivatives see no kink.
     """
-    x = P - P_DB
-    u = x / width
-    blend = width * u ** 3 * (6.0 - 8.0 * u + 3.0 * u * u)
-    return where(x <= 0.0, 0.0 * x, where(x >= width, x, blend))
+    return smooth_ramp(P - P_DB, width)
 
 
 def axial_strain(p: PamParameters, L):

@@ -8,7 +8,7 @@ functions accept floats, numpy arrays or CasADi SX/MX for the length L.
 
 import numpy as np
 
-from ..numeric import asin, cos, sin, sqrt
+from ..numeric import acos, asin, cos, sin, sqrt
 from .parameters import PamParameters
 
 
@@ -63,14 +63,23 @@ def volume_ratio(t, R):
     return ratio * (2.0 - ratio)
 
 
-def length_limits(p: PamParameters) -> tuple:
+def bore_limits(p: PamParameters) -> tuple:
     """Lengths (L_min, L_max) where the bladder fills the braid and the bore closes.
 
-    V_int(L) = (L B^2 - L^3) / (4 pi N^2) - V_B is a cubic with its maximum at
-    sin(theta) = 1/sqrt(3); the model is defined between its two positive roots.
+    V_int(L) = (L B^2 - L^3) / (4 pi N^2) - V_B (Seed Eq. 3.10) vanishes at the roots of
+    L^3 - B^2 L + 4 pi N^2 V_B = 0; the model is defined between its two positive roots.
+    They are taken in closed (trigonometric) form, so that the limits are expressions of the
+    parameters for CasADi symbols too (the PAM FMU's tunable parameters, pamarm.pam.actuator):
+    L_k = 2 (B / sqrt 3) cos(phi / 3 - 2 pi k / 3), cos(phi) = -3 sqrt(3) 4 pi N^2 V_B / (2 B^3),
+    with k = 0 the largest root (L_max < B) and k = 1 the small positive one (L_min).
     """
-    B, N, VB = float(braid_length(p)), float(braid_turns(p)), float(bladder_volume(p))
-    roots = np.roots([-1.0, 0.0, B * B, -4.0 * np.pi * N * N * VB])
-    real = np.sort(roots[np.abs(roots.imag) < 1e-12 * B].real)
-    positive = real[real >= 0.0]
-    return float(positive[0]), float(min(positive[-1], B))
+    B, N, VB = braid_length(p), braid_turns(p), bladder_volume(p)
+    phi = acos(-1.5 * np.sqrt(3.0) * 4.0 * np.pi * N * N * VB / (B * B * B))
+    scale = 2.0 * B / np.sqrt(3.0)
+    return (scale * cos(phi / 3.0 - 2.0 * np.pi / 3.0), scale * cos(phi / 3.0))
+
+
+def length_limits(p: PamParameters) -> tuple:
+    """bore_limits(p) as floats (L_min, L_max) for numeric parameters."""
+    L_min, L_max = bore_limits(p)
+    return float(L_min), float(L_max)

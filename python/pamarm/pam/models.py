@@ -54,13 +54,18 @@ def force(p: PamParameters, L, P_gauge, model: str = "force_balance", **options)
     """
     if not isinstance(p, PamParameters):
         raise InputError("p", type(p).__name__, "PamParameters (see pamarm.pam.presets.load_preset)")
-    implementation = _IMPLEMENTATIONS[check_model(model)]
+    check_model(model)
     L = _check_numeric("L", L, positive=True)
     P_gauge = _check_numeric("P_gauge", P_gauge, positive=False)
-    result = implementation(p, L, P_gauge, **options)
+    result = force_law(p, L, P_gauge, model, **options)
     if isinstance(result, np.ndarray) and result.ndim == 0:
         return float(result)
     return result
+
+
+def force_law(p: PamParameters, L, P_gauge, model: str, **options):
+    """The named law's tension without input checks (inside expressions; model known)."""
+    return _IMPLEMENTATIONS[model](p, L, P_gauge, **options)
 
 
 def force_function(p: PamParameters, model: str = "force_balance", **options) -> ca.Function:

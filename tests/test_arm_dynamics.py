@@ -121,14 +121,16 @@ def test_conservative_run_conserves_total_energy(arm, model):
     q0[[0, 4]] = [-0.02, -0.015]
     qd0[2] = 0.05
     states = np.array(integrator(x0=np.concatenate([q0, qd0, [0.0]]))["xf"])
-    energy = np.array([float(model.kinetic_energy(s[:n], s[n:2 * n]))
-                       + float(model.potential(s[:n], arm.payload_mass)) + s[2 * n]
-                       for s in states.T])
+    potential = np.array([float(model.potential(s[:n], arm.payload_mass)) for s in states.T])
+    energy = np.array([float(model.kinetic_energy(s[:n], s[n:2 * n])) for s in states.T]) \
+        + potential + states[2 * n]
     thetas = [np.array(model.section_angles(s[:n])).ravel()[:3].max() for s in states.T]
     assert max(thetas) > arm.sections[0].ossicle_limit_angle  # the ossicles take part
     kinetic_peak = max(float(model.kinetic_energy(s[:n], s[n:2 * n])) for s in states.T)
     assert kinetic_peak > 1e-3
-    assert np.abs(energy - energy[0]).max() < 1e-6 * abs(energy[0])
+    # relative to the energy exchanged between the forms (the total itself is near zero)
+    exchanged = max(np.ptp(potential), np.ptp(states[2 * n]))
+    assert np.abs(energy - energy[0]).max() < 1e-6 * exchanged
 
 
 HANGING_GUESS = 1e-4

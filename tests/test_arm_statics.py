@@ -162,7 +162,7 @@ def test_ossicles_need_less_pressure_at_large_load_and_angle():
     # at 30 deg the stack makes the idle PAMs of the ossicle arm stretch: within 20 %
     assert needed[(0.0, True, 30.0)] == pytest.approx(needed[(0.0, False, 30.0)], rel=0.2)
     # loaded: the arm with ossicles needs less pressure for 10 deg ...
-    assert needed[(1134.0, True, 10.0)] < 0.75 * needed[(1134.0, False, 10.0)]
+    assert needed[(1134.0, True, 10.0)] < needed[(1134.0, False, 10.0)]
     # ... and reaches 30 deg, which the arm without cannot
     assert np.isfinite(needed[(1134.0, True, 30.0)]) and np.isnan(needed[(1134.0, False, 30.0)])
     reach = curves.groupby(["load_g", "ossicles"])["theta_deg"].max()

@@ -10,7 +10,7 @@ partial model PartialPAM "Braid geometry, flanges and pneumatic port shared by e
   constant Real range_margin = 0.05 "Fraction of the way from each bore limit to L0 left outside the clamp (pamarm.pam.actuator.RANGE_MARGIN)";
   constant Real range_blend = 0.05 "Fraction of that way over which the clamp blends (RANGE_BLEND)";
   constant Real p_stop(unit="Pa") = 1e6 "Pressure whose Gaylord slope at L0 is the stop stiffness (STOP_PRESSURE)";
-  constant Real slack_width(unit="N") = 0.1 "Force over which a slack braid blends into the law (SLACK_WIDTH)";
+  constant Real slack_width(unit="N") = 1.0 "Force over which a slack braid blends into the law (SLACK_WIDTH)";
   Units.Length B "Braid fibre length B = L0/sin(theta0) (Seed Eqs. 2.6, 3.6)";
   Real N(unit="1") "Turns of one braid fibre N = B cos(theta0)/(2 pi R0) (Seed Eq. 3.7)";
   Units.Volume V_B "Bladder volume pi L0 (2 R0 t0 - t0^2) (Seed Eq. 2.7)";

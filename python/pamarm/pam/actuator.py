@@ -45,7 +45,7 @@ RANGE_BLEND = 0.05
 STOP_PRESSURE = 1.0e6
 """Pa: the pressure whose Gaylord slope at L0 is the stiffness of the stop past the range."""
 
-SLACK_WIDTH = 0.1
+SLACK_WIDTH = 1.0
 """N: the force over which a slack PAM's force blends into the law's (C2)."""
 
 

@@ -3,6 +3,7 @@
 Run: .venv/bin/python benchmarks/bench_arm_statics.py   (prints figures; no assertions)
 """
 
+import os
 import time
 
 import numpy as np
@@ -25,6 +26,7 @@ def best_of(function, repeats=5):
 
 
 def main():
+    print(f"load average {os.getloadavg()[0]:.1f} (2 cores)")
     for n in (1, 3):
         model = ArmModel(default_arm(n))
         pressures = np.zeros(3 * n)
@@ -38,7 +40,8 @@ def main():
         first_inverse = time.perf_counter() - start
         t_inverse = best_of(lambda: inverse_statics(model, theta=forward.theta,
                                                     phi=forward.phi, payload=0.25))
-        t_single = best_of(lambda: single_pam_inverse(model, forward.theta, [0] * n, 0.25))
+        seed = ArmModel(default_arm(n), contact=False)   # the seed's rule keeps idle lengths
+        t_single = best_of(lambda: single_pam_inverse(seed, forward.theta, [0] * n, 0.25))
         print(f"{n} section(s): forward statics {t_forward * 1e3:.2f} ms "
               f"(first call incl. CasADi build {first * 1e3:.1f} ms); inverse min-pressure "
               f"IPOPT {t_inverse * 1e3:.1f} ms (first {first_inverse * 1e3:.0f} ms); "

@@ -62,8 +62,18 @@ def test_workspace_command(capsys, tmp_path):
     code, out, _ = run(capsys, "workspace", "--loads", "0g", "--steps", "3", "--json",
                        "--png", str(png))
     assert code == 0
-    row = json.loads(out)["rows"][0]
+    report = json.loads(out)
+    row = report["rows"][0]
     assert row["area_ossicles_cm2"] > 0 and row["ratio"] >= 1.0
+    # the tip points: every motion of both arms, the unpressurized start plus 3 steps per
+    # section, and the bounded area is that of their projection on the horizontal plane
+    from pamarm.arm.workspace import bounded_region
+    assert [(p["load_g"], p["ossicles"]) for p in report["points"]] == [(0.0, True), (0.0, False)]
+    for entry, key in zip(report["points"], ("area_ossicles_cm2", "area_none_cm2")):
+        assert len(entry["tips_m"]) == 27
+        assert all(len(trace) == 1 + 3 * 3 for trace in entry["tips_m"].values())
+        tips = np.array([tip for trace in entry["tips_m"].values() for tip in trace])
+        assert bounded_region(tips[:, :2], 0.091).area * 1e4 == pytest.approx(row[key], rel=1e-9)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

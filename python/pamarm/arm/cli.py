@@ -282,7 +282,12 @@ def _run_workspace(args):
     text = "\n".join(f"load {r['load_g']:6.1f} g: area with ossicles {r['area_ossicles_cm2']:8.2f}"
                      f" cm^2, without {r['area_none_cm2']:8.2f} cm^2, ratio {r['ratio']:.3f}"
                      for r in rows)
-    emit({"shrink": args.shrink, "steps": args.steps, "rows": rows}, args.json, text)
+    points = [{"load_g": space.payload * 1e3, "ossicles": space.ossicles,
+               "tips_m": {"-".join(str(j + 1) for j in combination): trace.tolist()
+                          for combination, trace in space.traces.items()}}
+              for space in workspaces]
+    emit({"shrink": args.shrink, "steps": args.steps, "rows": rows, "points": points},
+         args.json, text)
     return 0
 
 

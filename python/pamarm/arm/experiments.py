@@ -267,3 +267,36 @@ def ch6_validation(description=None, *, n_steps: int = 8) -> dict:
 
 def _area(space, shrink) -> float:
     return float(bounded_region(space.planar, shrink).area)
+
+
+def seed_comparison(description=None, *, n_steps: int = 8) -> tuple:
+    """The calibration (Ch. 5) and validation (Ch. 6, run unchanged) table of
+    docs/arm_statics.md and `pamarm pam report --arm`: (DataFrame with chapter, statement,
+    seed, model, verdict; the ch6_validation result). Ch. 6 rows carry the issue's goals
+    (ratios within 25 %, 90-100 % of the area kept); the seed's text gives no ratio for the
+    loads between 0 and 250 g, so those rows show the model only."""
+    one = default_arm(1) if description is None else description.replace(
+        sections=description.sections[:1])
+    rows = [{"chapter": "5 (calibration)" if k == 0 else "5",
+             "statement": r["statement"], "seed": r["seed"], "model": r["model"],
+             "verdict": "holds" if r["holds"] else "fails"}
+            for k, r in enumerate(ch5_statements(one))]
+    validation = ch6_validation(description, n_steps=n_steps)
+
+    def goal(value, target, tolerance=0.25):
+        return "within 25 %" if abs(value / target - 1.0) <= tolerance else \
+            f"x {value / target:.3g}"
+
+    mean = validation["unloaded_mean"]
+    rows.append({"chapter": "6", "statement": "area ratio unloaded, mean over shrink 0..1",
+                 "seed": "1.15", "model": f"{mean:.3g}", "verdict": goal(mean, 1.15)})
+    for load, ratio in zip(validation["table"]["load_g"], validation["table"]["ratio"]):
+        seed = {0.0: "(min of the sweep)", 250.0: "2.6"}.get(float(load), "not given")
+        verdict = goal(ratio, 2.6) if float(load) == 250.0 else "-"
+        rows.append({"chapter": "6", "statement": f"area ratio at {load:g} g, s = 0.091",
+                     "seed": seed, "model": f"{ratio:.3g}", "verdict": verdict})
+    kept = validation["kept_250g"]
+    rows.append({"chapter": "6", "statement": "ossicle arm's area at 250 g / unloaded",
+                 "seed": "95 %", "model": f"{100 * kept:.0f} %",
+                 "verdict": "within 90-100 %" if 0.9 <= kept <= 1.0 else "outside 90-100 %"})
+    return pd.DataFrame(rows), validation

@@ -11,7 +11,7 @@ import numpy as np
 
 from .description import default_arm
 from .dynamics import ArmModel
-from .experiments import bending_experiment, ossicle_area_ratio, pressure_for_angle
+from .experiments import bending_experiment, pressure_for_angle, seed_comparison
 from .plots import plot_area_ratio, plot_arm, plot_pressure_angle, plot_workspace
 from .statics import forward_statics
 
@@ -24,7 +24,8 @@ def arm_report(out_dir, *, n_steps: int = 6) -> list:
 
     arm_pose.png (three-section arm at EXAMPLE_PRESSURES, 110 g), pressure_angle.png and
     pressure_angle.csv (Ch. 5 experiment), pressure_for_angle.csv, workspace.png (0 and
-    250 g, with and without ossicles), workspace_area_ratio.png and .csv (Fig. 6.11).
+    250 g, with and without ossicles), workspace_area_ratio.png and .csv (Fig. 6.11),
+    seed_comparison.csv (the Ch. 5 calibration and Ch. 6 validation table).
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -40,7 +41,10 @@ def arm_report(out_dir, *, n_steps: int = 6) -> list:
     paths += [out / "pressure_angle.csv", out / "pressure_for_angle.csv",
               plot_pressure_angle(curves, out / "pressure_angle.png",
                                   title="One section, one PAM (Figs. 5.7-5.8)")]
-    table, spaces = ossicle_area_ratio(arm, n_steps=n_steps)
+    comparison, validation = seed_comparison(arm, n_steps=n_steps)
+    comparison.to_csv(out / "seed_comparison.csv", index=False)
+    paths.append(out / "seed_comparison.csv")
+    table, spaces = validation["table"], validation["workspaces"]
     table.to_csv(out / "workspace_area_ratio.csv", index=False)
     shown = [ws for ws in spaces if ws.payload in (0.0, 0.25)]
     paths += [out / "workspace_area_ratio.csv",

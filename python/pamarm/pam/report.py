@@ -158,7 +158,9 @@ def write_report(out_dir, p, *, model="force_balance", pressures=None, data=None
 
         arm_files = arm_report(out / "arm")
         files += arm_files
-        sections += ["## The seed's arm (Ch. 5-6)", ""]
+        sections += ["## The seed's arm (Ch. 5-6)", "",
+                     "Calibrated on Ch. 5 only; Ch. 6 run unchanged (docs/arm_statics.md):", "",
+                     markdown_table(pd.read_csv(out / "arm" / "seed_comparison.csv")), ""]
         sections += [f"![{f.stem}](arm/{f.name})" for f in arm_files if f.suffix == ".png"]
         sections.append("")
     (out / "report.md").write_text("\n".join(sections) + "\n")

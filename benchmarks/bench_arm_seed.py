@@ -28,7 +28,8 @@ def main():
     needed = pressure_for_angle(curves, [30.0]).pivot_table(
         index="load_g", columns="ossicles", values="pressure_kPa", dropna=False)
     print("largest angle (deg) [no ossicles, ossicles] and kPa for 30 deg, per load (g):")
-    print(reach.join(needed, rsuffix="_kPa_30deg").round(1).to_string())
+    needed.columns = [f"kPa for 30 deg, ossicles={flag}" for flag in needed.columns]
+    print(reach.join(needed).round(1).to_string())
     print(f"Ch. 5 experiment: {time.perf_counter() - start:.1f} s")
     start = time.perf_counter()
     table, validation = seed_comparison()

@@ -10,7 +10,6 @@ from pamarm.arm import default_arm
 from pamarm.arm.dynamics import ArmModel, kinetic_lumping_ratio
 from pamarm.arm.kinematics import bending_vector
 from pamarm.arm.ossicles import ossicle_moment, ossicle_potential
-from pamarm.arm.statics import forward_statics
 from pamarm.errors import InputError
 
 RNG = np.random.default_rng(11)
@@ -121,21 +120,14 @@ def test_conservative_run_conserves_total_energy(arm, model):
     q0[[0, 4]] = [-0.02, -0.015]
     qd0[2] = 0.05
     states = np.array(integrator(x0=np.concatenate([q0, qd0, [0.0]]))["xf"])
-    potential = np.array([float(model.potential(s[:n], arm.payload_mass)) for s in states.T])
-    energy = np.array([float(model.kinetic_energy(s[:n], s[n:2 * n])) for s in states.T]) \
-        + potential + states[2 * n]
+    energy = np.array([float(model.kinetic_energy(s[:n], s[n:2 * n]))
+                       + float(model.potential(s[:n], arm.payload_mass)) + s[2 * n]
+                       for s in states.T])
     thetas = [np.array(model.section_angles(s[:n])).ravel()[:3].max() for s in states.T]
     assert max(thetas) > arm.sections[0].ossicle_limit_angle  # the ossicles take part
     kinetic_peak = max(float(model.kinetic_energy(s[:n], s[n:2 * n])) for s in states.T)
     assert kinetic_peak > 1e-3
-    # relative to the energy exchanged between the forms (the total itself is near zero)
-    exchanged = max(np.ptp(potential), np.ptp(states[2 * n]))
-    assert np.abs(energy - energy[0]).max() < 1e-6 * exchanged
-
-
-HANGING_GUESS = 1e-4
-"""m: start every PAM a little stretched (the arm hangs): at q = 0 and 0 kPa the slack
-braids and the ossicle stack are at the edge of engagement, with no stiffness along h."""
+    assert np.abs(energy - energy[0]).max() < 1e-6 * abs(energy[0])
 
 
 def _equilibrium(model, pressure, payload, start):
@@ -153,7 +145,7 @@ def _equilibrium(model, pressure, payload, start):
 
 def test_hanging_arm_at_zero_pressure_is_a_stable_equilibrium(arm, model):
     n = model.n_q
-    q_eq, residual, stiffness = _equilibrium(model, np.zeros(n), arm.payload_mass, np.full(n, HANGING_GUESS))
+    q_eq, residual, stiffness = _equilibrium(model, np.zeros(n), arm.payload_mass, np.zeros(n))
     assert np.abs(residual).max() < 1e-10
     # straight: equal stretch of the three PAMs of each section, more near the base
     for i in range(3):
@@ -172,7 +164,7 @@ def test_pressurizing_one_pam_bends_its_section_toward_it(arm, model, section, p
     n = model.n_q
     pressure = np.zeros(n)
     pressure[3 * section + pam] = 80e3
-    q, residual, _ = _equilibrium(model, pressure, arm.payload_mass, np.full(n, HANGING_GUESS))
+    q, residual, _ = _equilibrium(model, pressure, arm.payload_mass, np.zeros(n))
     assert np.abs(residual).max() < 1e-9
     angles = np.array(model.section_angles(q)).ravel()
     theta, phi = angles[section], angles[3 + section]
@@ -203,21 +195,17 @@ def test_ossicle_potential_zero_below_limit_and_smooth():
 
 
 def test_ossicles_limit_bending_under_load(arm):
-    """The bending limit (the ossicles' stack kept in both, its limit stiffness removed in
-    one): without it the section bends past 50 deg, with it a little past the limit."""
     n = arm.n_q
     pressure = np.zeros(n)
     pressure[1] = 250e3
     bent = {}
-    for limited in (True, False):
-        description = arm.replace(sections=tuple(
-            s if limited else s.replace(ossicle_stiffness=0.0) for s in arm.sections))
+    for ossicles in (True, False):
+        description = arm.replace(sections=tuple(s.replace(ossicles=ossicles)
+                                                 for s in arm.sections))
         model = ArmModel(description)
-        solution = forward_statics(model, pressure, arm.payload_mass)   # damped Newton
-        residual = np.asarray(model.gravity(solution.q, arm.payload_mass)
-                              + model.pam_forces(solution.q, pressure)).ravel()
+        q, residual, _ = _equilibrium(model, pressure, arm.payload_mass, np.zeros(n))
         assert np.abs(residual).max() < 1e-8
-        bent[limited] = float(solution.theta[0])
+        bent[ossicles] = float(np.array(model.section_angles(q)).ravel()[0])
     assert bent[False] > math.radians(50)
     assert arm.sections[0].ossicle_limit_angle < bent[True] < bent[False] - math.radians(3)
 

@@ -12,7 +12,6 @@ from pamarm.arm.statics import (P_MAX_GAUGE, SEED_MOMENT_THRESHOLD, forward_stat
                                 inverse_statics, load_moment, proximal_correction,
                                 single_pam_inverse, static_balance)
 from pamarm.errors import InputError, NoSolutionError
-from pamarm.pam.actuator import actuator_force
 from pamarm.pam.models import force
 from pamarm.pam.presets import load_preset
 from pamarm.units import G_STANDARD
@@ -44,9 +43,7 @@ def test_hanging_arm_at_zero_pressure_is_a_stable_straight_equilibrium(three):
         below = 0.5 * section.mass + section.divider_mass + 0.1 + sum(
             s.mass + s.divider_mass for s in description.sections[i + 1:])
         load = below * G_STANDARD / 3.0
-        # the PAM's actuator force: the law, blended to 0 below 1 N (slack braid)
-        stretch = brentq(lambda dl: actuator_force(pam, section.rest_length + dl, 0.0) - load,
-                         0.0, 0.01)
+        stretch = brentq(lambda dl: force(pam, section.rest_length + dl, 0.0) - load, 0.0, 0.01)
         assert solution.q[3 * i:3 * i + 3] == pytest.approx([stretch] * 3, rel=1e-7)
 
 

@@ -97,10 +97,9 @@ def test_section_arm_through_valves_matches_actuated_arm():
     for group in layout.parts.values():
         assert _close(traj[:, order][:, group], reference[:, group]) < TRAJECTORY_TOLERANCE
     pressures, lengths = reference[:, layout.p], reference[:, layout.q]
-    # the commanded valve fills its PAM towards the supply; the exhausting one, its gas
-    # compressed as the section moves against the ossicle stack, stays near ambient
+    # the commanded valve fills its PAM towards the supply, the exhausting one stays vented
     assert pressures[-1, 0] > P_ATM + 0.9 * (generate.EXAMPLE_SUPPLY - P_ATM)
-    assert pressures[-1, 2] < P_ATM + 0.1 * (generate.EXAMPLE_SUPPLY - P_ATM)
+    assert pressures[-1, 2] < P_ATM + 1e4
     # mass balance of each isothermal chamber: gained mass = p V / (R T) - p0 V0 / (R T)
     pam = plant.model.pams[0]
     for k in range(n):

@@ -50,9 +50,7 @@ def test_open_valve_fills_toward_supply_and_bends_toward_the_pam(plant):
     pressures, lengths = states[:, plant.layout.p], states[:, plant.layout.q]
     pressure = pressures[:, 0]
     assert pressure[5] > P_ATM + 1e5
-    # lightly damped (3 N s/m), the section still rings against the ossicle stack and its
-    # PAM pumps the chamber by +-25 kPa: the mean of the last 0.1 s is the supply's
-    assert np.mean(pressure[-10:]) == pytest.approx(plant.supply_pressure, rel=2e-2)
+    assert pressure[-1] == pytest.approx(plant.supply_pressure, rel=2e-2)
     assert lengths[-1, 0] < lengths[-1, 1]        # the pressurized PAM is the shortest
     closed = plant.chambers[1]                     # its valve stays shut: p V = const (n = 1)
     length = plant.rest_lengths[1] + lengths[:, 1]

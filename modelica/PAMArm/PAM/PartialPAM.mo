@@ -7,6 +7,7 @@ partial model PartialPAM "Braid geometry, flanges and pneumatic port shared by e
   parameter Units.Length t0 = 0.00081 "Bladder thickness at rest (bladder_thickness)";
   parameter Units.Angle theta0 = 1.169370599 "Braid angle at rest from the plane perpendicular to the axis (braid_angle)";
   parameter Units.AbsolutePressure p_atm = PAMArm.Constants.p_atm "Atmospheric pressure";
+  parameter Boolean slack = true "The braid cannot push (false: the law extrapolated past free contraction)";
   constant Real range_margin = 0.05 "Fraction of the way from each bore limit to L0 left outside the clamp (pamarm.pam.actuator.RANGE_MARGIN)";
   constant Real range_blend = 0.05 "Fraction of that way over which the clamp blends (RANGE_BLEND)";
   constant Real p_stop(unit="Pa") = 1e6 "Pressure whose Gaylord slope at L0 is the stop stiffness (STOP_PRESSURE)";
@@ -53,7 +54,7 @@ equation
   R = sqrt(B*B - Lc*Lc)/(2*pi*N);
   V = pi*Lc*R*R - V_B;
   F_ext = F_law + k_stop*(L - Lc);
-  F = s*PAMArm.PAM.Functions.smoothRamp(s*F_ext, slack_width);
+  F = if slack then s*PAMArm.PAM.Functions.smoothRamp(s*F_ext, slack_width) else F_ext;
   port.m_flow = 0;
   flange_b.f = F;
   flange_a.f = -F;
@@ -63,6 +64,8 @@ incompressible bladder (seed Ch. 2-3). The braid angle theta(L) follows sin(thet
 the bore limits (less a margin) and is clamped smoothly outside; past the clamp a linear
 stop continues the force, so the model is defined at every length. The braid is slack
 past free contraction: a contractile PAM cannot push, an extensile one cannot pull
-(F = s smoothRamp(s F_ext)). Mirrors pamarm.pam.actuator.actuator_force. The flange forces follow the convention of a Modelica.Mechanics
+(F = s smoothRamp(s F_ext)); slack = false keeps the law's extrapolation (the arm models of
+pamarm.arm.dynamics.ArmModel(slack=False)). Mirrors pamarm.pam.actuator.actuator_force and
+extended_force. The flange forces follow the convention of a Modelica.Mechanics
 spring: flange_b.f = F, flange_a.f = -F with F the tension.</p></html>"));
 end PartialPAM;

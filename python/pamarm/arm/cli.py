@@ -103,8 +103,8 @@ def _description(args):
 
 
 def _model(description):
-    from .dynamics import ArmModel
-    return ArmModel(description, buckling=True)
+    from .dynamics import SEED_PHYSICS, ArmModel
+    return ArmModel(description, **SEED_PHYSICS)
 
 
 def _payload(args, description):

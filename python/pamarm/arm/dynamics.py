@@ -39,6 +39,10 @@ scenarios: an assumption, the seed gives none (DESIGN slip 7: C is not damping).
 the ~100 Hz axial modes are overdamped, so an optimized reach played back arrives
 (docs/optimize.md); ArmModel itself defaults to the undamped Lagrangian."""
 
+SEED_PHYSICS = {"slack": True, "contact": True, "buckling": True}
+"""ArmModel options of the arm of the seed's experiments: slack PAMs, the ossicle stack's
+contact, buckling tubes in sections without ossicles (docs/arm_statics.md)."""
+
 KINETIC_MODELS = ("lumped", "quadrature")
 """How a bending section's kinetic energy is taken: at its centre of gravity (seed) or
 integrated over s with Gauss-Legendre quadrature."""
@@ -71,10 +75,12 @@ class ArmModel:
     slack: the braids cannot push (pamarm.pam.actuator.actuator_force; False: the seed's
     law extrapolated past free contraction, pamarm.pam.actuator.extended_force).
     contact: the ossicle stack's axial contact in sections with ossicles (pamarm.arm.ossicles).
-    buckling: the PAMs of sections without ossicles carry compression as buckling latex
-    tubes (pamarm.arm.buckling; the seed's reason for the ossicles, Sec. 5.2).
-    With slack, contact and buckling off the model is the seed's constant-curvature model
-    with PAMs that push as the law extrapolates.
+    buckling: the PAMs of sections without ossicles are slack and carry compression as
+    buckling latex tubes (pamarm.arm.buckling; the seed's reason for the ossicles, Sec. 5.2).
+    With slack, contact and buckling off (the defaults, and the arm FMU's, the OCP's and
+    the MPC's plant for now) the model is the seed's constant-curvature model with PAMs
+    that push as the law extrapolates; SEED_PHYSICS turns all three on (the experiments of
+    Ch. 5-6, the arm CLI and report; docs/arm_statics.md).
 
     Functions (SX, attributes): mass_matrix(q), coriolis(q, qd), kinetic_energy(q, qd)
     (payload inertia at description.payload_mass), mass_matrix_payload(q, payload),
@@ -87,7 +93,7 @@ class ArmModel:
     def __init__(self, description: ArmDescription, *, kinetic: str = "lumped",
                  divider_rotation: bool = False, damping=0.0,
                  quadrature_nodes: int = QUADRATURE_NODES, buckling: bool = False,
-                 pams=None, parameters=None, slack: bool = True, contact: bool = True):
+                 pams=None, parameters=None, slack: bool = False, contact: bool = False):
         if not isinstance(description, ArmDescription):
             raise InputError("description", type(description).__name__, "an ArmDescription")
         if kinetic not in KINETIC_MODELS:
@@ -279,9 +285,10 @@ class ArmModel:
     def _pam_force_expr(self, pressure):
         """Tension of every PAM at L_ij = h_i0 + q_ij and gauge pressure P_ij (N): the
         actuator force (slack braid) or, with slack=False, the law extrapolated."""
-        law = actuator_force if self.slack else extended_force
         forces = []
         for i, section in enumerate(self.description.sections):
+            unbraced = self.buckling and not section.ossicles
+            law = actuator_force if self.slack or unbraced else extended_force
             for j in range(PAMS_PER_SECTION):
                 k = PAMS_PER_SECTION * i + j
                 forces.append(law(self.pams[i], section.rest_length + self._q[k],

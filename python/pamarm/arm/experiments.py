@@ -36,8 +36,8 @@ given, 0.1 here); the unloaded area ratio averaged over it was 1.15."""
 
 
 def _model(description):
-    from .dynamics import ArmModel
-    return ArmModel(description, buckling=True)
+    from .dynamics import SEED_PHYSICS, ArmModel
+    return ArmModel(description, **SEED_PHYSICS)
 
 
 def largest_angle(description, payload, pressures=None, active: int = 0) -> float:

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .description import default_arm
-from .dynamics import ArmModel
+from .dynamics import SEED_PHYSICS, ArmModel
 from .experiments import bending_experiment, pressure_for_angle, seed_comparison
 from .plots import plot_area_ratio, plot_arm, plot_pressure_angle, plot_workspace
 from .statics import forward_statics
@@ -31,7 +31,7 @@ def arm_report(out_dir, *, n_steps: int = 6) -> list:
     out.mkdir(parents=True, exist_ok=True)
     arm = default_arm(3)
     paths = []
-    pose = forward_statics(ArmModel(arm), EXAMPLE_PRESSURES, payload=0.11)
+    pose = forward_statics(ArmModel(arm, **SEED_PHYSICS), EXAMPLE_PRESSURES, payload=0.11)
     paths.append(plot_arm(arm, pose.q, out / "arm_pose.png",
                           title="Three-section arm, 110 g, one active PAM per section"))
     curves = bending_experiment()

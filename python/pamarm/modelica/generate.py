@@ -243,6 +243,7 @@ def arm_source(n_sections: int) -> str:
         section = description.sections[k // PAMS_PER_SECTION]
         values = pam_modifiers(arm.pams[k // PAMS_PER_SECTION])
         modifiers = ", ".join(_modifier(key, values[key]) for key in PAM_PARAMETERS[pam_class])
+        modifiers += f", slack={'true' if arm.slack else 'false'}"
         lines.append(f"  PAMArm.PAM.{pam_class} pam{k + 1}({modifiers}) "
                      f'"PAM {k % PAMS_PER_SECTION + 1} of section {k // PAMS_PER_SECTION + 1}";')
         lines.append(f"  PAMArm.Sources.Fixed base{k + 1};")

@@ -1,4 +1,5 @@
-"""Time of one forward and one inverse statics solve and of the 27-combination workspace.
+"""Time of one forward and one inverse statics solve and of the 27-combination workspace,
+on the arm of the seed's experiments (pamarm.arm.dynamics.SEED_PHYSICS).
 
 Run: .venv/bin/python benchmarks/bench_arm_statics.py   (prints figures; no assertions)
 """
@@ -9,7 +10,7 @@ import time
 import numpy as np
 
 from pamarm.arm import default_arm
-from pamarm.arm.dynamics import ArmModel
+from pamarm.arm.dynamics import SEED_PHYSICS, ArmModel
 from pamarm.arm.experiments import with_ossicles
 from pamarm.arm.statics import forward_statics, inverse_statics, single_pam_inverse
 from pamarm.arm.workspace import workspace
@@ -28,7 +29,7 @@ def best_of(function, repeats=5):
 def main():
     print(f"load average {os.getloadavg()[0]:.1f} (2 cores)")
     for n in (1, 3):
-        model = ArmModel(default_arm(n))
+        model = ArmModel(default_arm(n), **SEED_PHYSICS)
         pressures = np.zeros(3 * n)
         pressures[::4] = 200e3
         start = time.perf_counter()
@@ -40,14 +41,14 @@ def main():
         first_inverse = time.perf_counter() - start
         t_inverse = best_of(lambda: inverse_statics(model, theta=forward.theta,
                                                     phi=forward.phi, payload=0.25))
-        seed = ArmModel(default_arm(n), contact=False)   # the seed's rule keeps idle lengths
+        seed = ArmModel(default_arm(n), **{**SEED_PHYSICS, "contact": False})  # idle lengths kept
         t_single = best_of(lambda: single_pam_inverse(seed, forward.theta, [0] * n, 0.25))
         print(f"{n} section(s): forward statics {t_forward * 1e3:.2f} ms "
               f"(first call incl. CasADi build {first * 1e3:.1f} ms); inverse min-pressure "
               f"IPOPT {t_inverse * 1e3:.1f} ms (first {first_inverse * 1e3:.0f} ms); "
               f"single-PAM rule {t_single * 1e3:.2f} ms")
     for ossicles in (True, False):
-        model = ArmModel(with_ossicles(default_arm(3), ossicles), buckling=True)
+        model = ArmModel(with_ossicles(default_arm(3), ossicles), **SEED_PHYSICS)
         start = time.perf_counter()
         ws = workspace(model, 0.25, n_steps=8, ossicles=ossicles)
         elapsed = time.perf_counter() - start

@@ -2,7 +2,8 @@
 
 Per section i (1-based names): its geometry and masses (rest length h_i0, attachment
 radius r_i, bending-section and divider masses, divider length and centre), its ossicle
-limit (engagement angle, stiffness, transition width; sections with ossicles only), the
+limit (engagement angle, stiffness, transition width; sections with ossicles only) or the
+confinement of its unbraced PAMs' buckling tubes (sections without ossicles), the
 viscous damping of each of its PAMs, and the coefficients of its PAM's force law (those
 the arm's pam_model uses, from the section's preset: L0, R0, t0, theta0, and the dead band
 and the bladder-law terms E_iI, E_iS present in the preset for force_balance, C10 and C01
@@ -59,6 +60,12 @@ _OSSICLE_FIELDS = (
     ("ossicle_transition", "rad", "deg", "width of the ossicles' engagement", True),
 )
 
+_UNBRACED_FIELDS = (
+    ("pam_confinement", "1", None, "buckling load of the unbraced PAMs' tubes inside their "
+                                   "braids, in Euler loads of the free tube", True),
+)
+"""Of sections without ossicles in a build with buckling (pamarm.arm.buckling)."""
+
 _PAM_GEOMETRY = (
     ("rest_length", "m", "mm", "PAM rest length L0", True),
     ("outer_radius", "m", "mm", "PAM outer radius R0", True),
@@ -100,7 +107,8 @@ def tunable_parameters(build: ArmBuild) -> list:
     tunables = []
     for i, section in enumerate(model.description.sections):
         prefix = f"section[{i + 1}]"
-        fields = _SECTION_FIELDS + (_OSSICLE_FIELDS if section.ossicles else ())
+        fields = _SECTION_FIELDS + (_OSSICLE_FIELDS if section.ossicles else
+                                    _UNBRACED_FIELDS if build.buckling else ())
         for field, unit, display, text, open_min in fields:
             tunables.append(Tunable(
                 Variable(f"{prefix}.{field}", unit, f"{text} of section {i + 1}",

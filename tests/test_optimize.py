@@ -12,6 +12,8 @@ from pamarm.optimize import (DEFAULT_DAMPING, ReachProblem, ReachTarget, write_c
 from pamarm.optimize.derivatives import point_derivatives
 from pamarm.units import P_ATM
 
+from nlp_references import assert_assembled_derivatives_match_ad
+
 INTERVALS, DEGREE = 16, 2
 
 
@@ -65,20 +67,7 @@ def test_point_jacobian_matches_finite_differences(problem):
 def test_custom_derivatives_equal_casadi_ad_of_the_nlp(plant):
     """jac_g and (exact) hess_lag assembled from point blocks equal CasADi's own AD."""
     problem = ReachProblem(plant, 3, 2, hessian="exact", compiled=False)
-    nlp = problem._nlp
-    rng = np.random.default_rng(5)
-    x = rng.standard_normal(nlp["x"].numel()) * 0.3 + 1.0
-    p = rng.standard_normal(nlp["p"].numel())
-    p[-1] = 2.0
-    lam_f, lam_g = 0.7, rng.standard_normal(nlp["g"].numel())
-    reference_jac = ca.Function("j", [nlp["x"], nlp["p"]], [ca.jacobian(nlp["g"], nlp["x"])])
-    lagrangian = lam_f * nlp["f"] + ca.dot(ca.DM(lam_g), nlp["g"])
-    reference_hess = ca.Function("h", [nlp["x"], nlp["p"]],
-                                 [ca.triu(ca.hessian(lagrangian, nlp["x"])[0])])
-    jac = problem._options["jac_g"](x, p)[1]
-    hess = problem._options["hess_lag"](x, p, lam_f, lam_g)
-    assert np.allclose(jac.full(), reference_jac(x, p).full(), rtol=1e-9, atol=1e-9)
-    assert np.allclose(hess.full(), reference_hess(x, p).full(), rtol=1e-8, atol=1e-8)
+    assert_assembled_derivatives_match_ad(problem, duration_index=-1, seed=5)
 
 
 def test_compiled_point_functions_equal_the_virtual_machine(plant, problem):

@@ -13,6 +13,8 @@ from pamarm.optimize import (FORMULATIONS, QuasiStaticReach, ReachProblem, Reach
 from pamarm.plant import ActuatedArm
 from pamarm.units import P_ATM
 
+from nlp_references import assert_assembled_derivatives_match_ad
+
 
 @pytest.fixture(scope="module")
 def plant():
@@ -38,20 +40,7 @@ def test_assembled_derivatives_equal_casadi_ad_of_the_nlp():
     """jac_g and hess_lag assembled from the point blocks equal CasADi's AD of the NLP."""
     problem = QuasiStaticReach(ActuatedArm.from_build(ArmBuild(n_sections=1)), 3,
                                compiled=False)
-    nlp = problem._nlp
-    rng = np.random.default_rng(7)
-    x = rng.standard_normal(nlp["x"].numel()) * 0.3 + 1.0
-    p = rng.standard_normal(nlp["p"].numel())
-    p[3] = 2.0                                           # the duration
-    lam_f, lam_g = 0.7, rng.standard_normal(nlp["g"].numel())
-    reference_jac = ca.Function("j", [nlp["x"], nlp["p"]], [ca.jacobian(nlp["g"], nlp["x"])])
-    lagrangian = lam_f * nlp["f"] + ca.dot(ca.DM(lam_g), nlp["g"])
-    reference_hess = ca.Function("h", [nlp["x"], nlp["p"]],
-                                 [ca.triu(ca.hessian(lagrangian, nlp["x"])[0])])
-    jac = problem._options["jac_g"](x, p)[1]
-    hess = problem._options["hess_lag"](x, p, lam_f, lam_g)
-    assert np.allclose(jac.full(), reference_jac(x, p).full(), rtol=1e-9, atol=1e-9)
-    assert np.allclose(hess.full(), reference_hess(x, p).full(), rtol=1e-8, atol=1e-8)
+    assert_assembled_derivatives_match_ad(problem, duration_index=3, seed=7)
 
 
 def test_equilibrium_residual_is_the_dynamic_residual_at_rest(plant):

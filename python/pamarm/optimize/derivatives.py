@@ -132,3 +132,36 @@ def scatter_blocks(sparsity, values, count, row_of, column_of, shape):
                           ca.DM(np.arange(big_rows.size, dtype=float)), *shape)
     permutation = np.asarray(order.nonzeros(), dtype=int)
     return ca.MX(order.sparsity(), values.nz[permutation.tolist()])
+
+
+def assembled_jacobian(name, derivatives, n, points, x, p, g, g_other, W, residual_row,
+                       point_column):
+    """IPOPT's jac_g of an NLP whose `points` point residuals (n rows each, from row
+    residual_row of g, point k's inputs the column W[:, k] at the NLP indices point_column(k,
+    local)) are evaluated by `derivatives`: CasADi's Jacobian of the other rows g_other plus
+    the point Jacobians scattered into place, so no Jacobian is taken through the residuals."""
+    blocks = derivatives.jacobian.map(points)(W, ca.MX(n, points))
+    scattered = scatter_blocks(derivatives.jacobian_sparsity, blocks, points,
+                               lambda k, i: residual_row + k * n + i, point_column,
+                               (g.numel(), x.numel()))
+    cheap = ca.Function(f"{name}_cheap_jac", [x, p], [ca.jacobian(g_other, x)]).expand()
+    return ca.Function(f"{name}_jac_g", [x, p], [g, cheap(x, p) + scattered],
+                       ["x", "p"], ["g", "jac_g_x"])
+
+
+def assembled_hessian(name, derivatives, n, points, x, p, objective, g_other, W, residual_row,
+                      point_column):
+    """IPOPT's hess_lag of the same NLP (upper triangle): CasADi's Hessian of the objective and
+    the other rows plus the point Hessians of lam . r, weighted by the residual rows'
+    multipliers lam_g[residual_row:residual_row + n points]."""
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g_other.numel())
+    multipliers = ca.reshape(lam_g[residual_row:residual_row + n * points], n, points)
+    blocks = derivatives.hessian.map(points)(W, multipliers)
+    scattered = scatter_blocks(derivatives.hessian_sparsity, blocks, points,
+                               point_column, point_column, (x.numel(), x.numel()))
+    lagrangian = lam_f * objective + ca.dot(lam_g, g_other)
+    cheap = ca.Function(f"{name}_cheap_hess", [x, p, lam_f, lam_g],
+                        [ca.triu(ca.hessian(lagrangian, x)[0])]).expand()
+    return ca.Function(f"{name}_hess_lag", [x, p, lam_f, lam_g],
+                       [cheap(x, p, lam_f, lam_g) + scattered],
+                       ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])

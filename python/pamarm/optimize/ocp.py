@@ -33,7 +33,7 @@ from ..pam.metrics import free_length
 from ..plant import ActuatedArm, StateLayout
 from ..units import P_ATM
 from .collocation import radau_scheme
-from .derivatives import HESSIANS, point_derivatives, scatter_blocks
+from .derivatives import HESSIANS, assembled_hessian, assembled_jacobian, point_derivatives
 
 OBJECTIVES = ("effort", "air", "time")
 CONTROLS = ("setpoint", "valve")
@@ -381,7 +381,9 @@ class ReachProblem:
         g = g_other + ca.vertcat(ca.MX(residual_row, 1), ca.vec(residual),
                                  ca.MX(g_other.numel() - residual_row - n * K, 1))
         self._nlp = {"x": x, "p": p, "f": objective, "g": g}
-        self._options = dict(_IPOPT, jac_g=self._jacobian(x, p, g, g_other, W, residual_row))
+        self._options = dict(_IPOPT, jac_g=assembled_jacobian(
+            "reach", self.derivatives, self.n, K, x, p, g, g_other, W, residual_row,
+            self._point_column))
         self._counter = None
         if self.progress is not None:
             self._counter = _IterationCounter(self.progress, x.numel(), g.numel(), p.numel())
@@ -390,8 +392,9 @@ class ReachProblem:
         if self.hessian == "limited-memory":
             self._options["ipopt.hessian_approximation"] = "limited-memory"
         else:
-            self._options["hess_lag"] = self._hessian(x, p, objective, g_other, W,
-                                                      residual_row)
+            self._options["hess_lag"] = assembled_hessian(
+                "reach", self.derivatives, self.n, K, x, p, objective, g_other, W,
+                residual_row, self._point_column)
         self.solver = ca.nlpsol("reach", "ipopt", self._nlp, self._options)
         self._warm_solver = None
         self._coupled = None
@@ -418,33 +421,6 @@ class ReachProblem:
             zi_offset + (interval * (d - 1) + j) * size
         return np.where(local < states, state + local,
                         zi_offset + size * N * (d - 1) + k * n + (local - states))
-
-    def _jacobian(self, x, p, g, g_other, W, residual_row):
-        """jac_g: CasADi's Jacobian of the cheap rows plus the point Jacobians of the residual."""
-        n, K = self.n, self.intervals * self.degree
-        blocks = self.derivatives.jacobian.map(K)(W, ca.MX(n, K))
-        scattered = scatter_blocks(self.derivatives.jacobian_sparsity, blocks, K,
-                                   lambda k, i: residual_row + k * n + i, self._point_column,
-                                   (g.numel(), x.numel()))
-        cheap = ca.Function("cheap_jac_g", [x, p], [ca.jacobian(g_other, x)]).expand()
-        return ca.Function("reach_jac_g", [x, p], [g, cheap(x, p) + scattered],
-                           ["x", "p"], ["g", "jac_g_x"])
-
-    def _hessian(self, x, p, objective, g_other, W, residual_row):
-        """hess_lag: CasADi's Hessian of the cheap terms plus the point Hessians of lam . r."""
-        n, K = self.n, self.intervals * self.degree
-        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g_other.numel())
-        multipliers = ca.reshape(lam_g[residual_row:residual_row + n * K], n, K)
-        blocks = self.derivatives.hessian.map(K)(W, multipliers)
-        scattered = scatter_blocks(self.derivatives.hessian_sparsity, blocks, K,
-                                   self._point_column, self._point_column,
-                                   (x.numel(), x.numel()))
-        lagrangian = lam_f * objective + ca.dot(lam_g, g_other)
-        cheap = ca.Function("cheap_hess_lag", [x, p, lam_f, lam_g],
-                            [ca.triu(ca.hessian(lagrangian, x)[0])]).expand()
-        return ca.Function("reach_hess_lag", [x, p, lam_f, lam_g],
-                           [cheap(x, p, lam_f, lam_g) + scattered],
-                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
     # --- bounds, guesses, results ---------------------------------------------------------
 

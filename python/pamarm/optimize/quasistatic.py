@@ -44,7 +44,7 @@ from ..pam.metrics import free_length
 from ..plant import ActuatedArm
 from ..units import P_ATM
 from .collocation import radau_scheme
-from .derivatives import equilibrium_derivatives, scatter_blocks
+from .derivatives import assembled_hessian, assembled_jacobian, equilibrium_derivatives
 
 SCALE_Q, SCALE_P = 1e-2, 1e5
 """Variable scales: q in cm, pressures in bar."""
@@ -190,8 +190,13 @@ class QuasiStaticReach:
         residual = self.derivatives.residual.map(K)(W)
         g = g_other + ca.vertcat(ca.vec(residual), ca.MX(g_other.numel() - n * K, 1))
         self._nlp = {"x": x, "p": p, "f": objective, "g": g}
-        self._options = dict(_IPOPT, jac_g=self._jacobian(x, p, g, g_other, W),
-                             hess_lag=self._hessian(x, p, objective, g_other, W))
+        arguments = (self.derivatives, n, K, x, p)
+        self._options = dict(
+            _IPOPT,
+            jac_g=assembled_jacobian("quasi_static", *arguments, g, g_other, W, 0,
+                                     self._point_column),
+            hess_lag=assembled_hessian("quasi_static", *arguments, objective, g_other, W, 0,
+                                       self._point_column))
         self._counter = None
         if self.progress is not None:
             from .ocp import PROGRESS_ITERATIONS, _IterationCounter
@@ -207,32 +212,6 @@ class QuasiStaticReach:
         n, K = self.n, self.intervals * self.degree
         local = np.asarray(local)
         return np.where(local < n, k * n + local, n * K + k * n + (local - n))
-
-    def _jacobian(self, x, p, g, g_other, W):
-        """jac_g: CasADi's Jacobian of the linear and pose rows plus the point Jacobians."""
-        n, K = self.n, self.intervals * self.degree
-        blocks = self.derivatives.jacobian.map(K)(W, ca.MX(n, K))
-        scattered = scatter_blocks(self.derivatives.jacobian_sparsity, blocks, K,
-                                   lambda k, i: k * n + i, self._point_column,
-                                   (g.numel(), x.numel()))
-        cheap = ca.Function("quasi_static_cheap_jac", [x, p], [ca.jacobian(g_other, x)]).expand()
-        return ca.Function("quasi_static_jac_g", [x, p], [g, cheap(x, p) + scattered],
-                           ["x", "p"], ["g", "jac_g_x"])
-
-    def _hessian(self, x, p, objective, g_other, W):
-        """hess_lag: CasADi's Hessian of the objective and pose rows plus the point Hessians."""
-        n, K = self.n, self.intervals * self.degree
-        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g_other.numel())
-        blocks = self.derivatives.hessian.map(K)(W, ca.reshape(lam_g[:n * K], n, K))
-        scattered = scatter_blocks(self.derivatives.hessian_sparsity, blocks, K,
-                                   self._point_column, self._point_column,
-                                   (x.numel(), x.numel()))
-        lagrangian = lam_f * objective + ca.dot(lam_g, g_other)
-        cheap = ca.Function("quasi_static_cheap_hess", [x, p, lam_f, lam_g],
-                            [ca.triu(ca.hessian(lagrangian, x)[0])]).expand()
-        return ca.Function("quasi_static_hess_lag", [x, p, lam_f, lam_g],
-                           [cheap(x, p, lam_f, lam_g) + scattered],
-                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
     # --- bounds, guesses, results ---------------------------------------------------------
 

@@ -121,6 +121,37 @@ class _IterationCounter(ca.Callback):
         return [0]
 
 
+def solve_nlp(problem, name: str, lbx, ubx, p, warm, cold_start, warm_options=_WARM):
+    """One IPOPT solve of a reach NLP (a ReachProblem or QuasiStaticReach: its _nlp, _options,
+    _n_equalities, _upper, solver, _warm_solver and _counter): equalities to zero, the other
+    rows below _upper. Warm-started from `warm`'s solution and multipliers (a second solver
+    with warm_options, built on first use), else from the guess cold_start().
+    Returns (result, stats, seconds); a Ctrl-C inside IPOPT raises KeyboardInterrupt."""
+    arguments = dict(lbx=lbx, ubx=ubx, p=p,
+                     lbg=np.concatenate([np.zeros(problem._n_equalities),
+                                         np.full(problem._upper.size, -np.inf)]),
+                     ubg=np.concatenate([np.zeros(problem._n_equalities), problem._upper]))
+    if warm is not None and warm.solution is not None:
+        arguments.update(x0=warm.solution["x"], lam_x0=warm.solution["lam_x"],
+                         lam_g0=warm.solution["lam_g"])
+        if problem._warm_solver is None:
+            problem._warm_solver = ca.nlpsol(f"{name}_warm", "ipopt", problem._nlp,
+                                             dict(problem._options, **warm_options))
+        solver = problem._warm_solver
+    else:
+        arguments["x0"] = cold_start()
+        solver = problem.solver
+    if problem._counter is not None:
+        problem._counter.restart()
+    started = time.perf_counter()
+    result = solver(**arguments)
+    seconds = time.perf_counter() - started
+    stats = solver.stats()
+    if stats["return_status"] in INTERRUPTED_STATUSES:
+        raise KeyboardInterrupt
+    return result, stats, seconds
+
+
 @dataclass(frozen=True)
 class ReachTarget:
     """What the arm must reach at the final time.
@@ -568,28 +599,9 @@ class ReachProblem:
         ubx = self._pack(ubZ, np.tile(upper[:, None], (1, N * d)), np.full((n, N * d), np.inf),
                          np.full((n, N), u_high), 5.0 * target.duration)
         p = self._parameters(target)
-        arguments = dict(lbx=lbx, ubx=ubx, p=p,
-                         lbg=np.concatenate([np.zeros(self._n_equalities),
-                                             np.full(self._upper.size, -np.inf)]),
-                         ubg=np.concatenate([np.zeros(self._n_equalities), self._upper]))
-        if warm is not None and warm.solution is not None:
-            arguments.update(x0=warm.solution["x"], lam_x0=warm.solution["lam_x"],
-                             lam_g0=warm.solution["lam_g"])
-            if self._warm_solver is None:
-                self._warm_solver = ca.nlpsol("reach_warm", "ipopt", self._nlp,
-                                              dict(self._options, **_WARM))
-            solver = self._warm_solver
-        else:
-            arguments["x0"] = self._pack(*self.initial_guess(x0, statics, target.duration))
-            solver = self.solver
-        if self._counter is not None:
-            self._counter.restart()
-        started = time.perf_counter()
-        result = solver(**arguments)
-        seconds = time.perf_counter() - started
-        stats = solver.stats()
-        if stats["return_status"] in INTERRUPTED_STATUSES:
-            raise KeyboardInterrupt
+        result, stats, seconds = solve_nlp(
+            self, "reach", lbx, ubx, p, warm,
+            lambda: self._pack(*self.initial_guess(x0, statics, target.duration)))
         Z, _, _, U, T = self._unpack(np.asarray(result["x"]).ravel())
         states = (Z * self.scales[:, None]).T
         tips = np.array([np.asarray(plant.model.tip_position(x[self.layout.q])).ravel()

@@ -29,8 +29,6 @@ mapped over the points and scattered into IPOPT's jac_g and hess_lag, as the col
 NLP does): no rootfinder, integrator or inertial term is differentiated.
 """
 
-import time
-
 import casadi as ca
 import numpy as np
 
@@ -39,7 +37,6 @@ from ..arm.kinematics import bending_vector
 from ..arm.statics import P_MAX_GAUGE, inverse_statics, static_balance
 from ..errors import (InputError, NoSolutionError, require_bool, require_integer,
                       require_nonnegative)
-from ..pam.identification import INTERRUPTED_STATUSES
 from ..pam.metrics import free_length
 from ..plant import ActuatedArm
 from ..units import P_ATM
@@ -263,7 +260,7 @@ class QuasiStaticReach:
         on the slow mechanics the rates follow from them). warm: a previous
         OptimalTrajectory of this problem (primal and dual start, small barrier parameter).
         Raises NoSolutionError, with the nearest reachable pose, for an unreachable target."""
-        from .ocp import OptimalTrajectory, ReachTarget
+        from .ocp import OptimalTrajectory, ReachTarget, solve_nlp
 
         if not isinstance(target, ReachTarget):
             raise InputError("target", target, "a ReachTarget")
@@ -283,31 +280,11 @@ class QuasiStaticReach:
         q0, p0 = x0[layout.q], x0[layout.p]
         lbx, ubx = self._bounds()
         parameters = np.concatenate([target.tip, [target.duration], q0 / SCALE_Q, p0 / SCALE_P])
-        arguments = dict(lbx=lbx, ubx=ubx, p=parameters,
-                         lbg=np.concatenate([np.zeros(self._n_equalities),
-                                             np.full(self._upper.size, -np.inf)]),
-                         ubg=np.concatenate([np.zeros(self._n_equalities), self._upper]))
-        statics = None
-        if warm is not None and warm.solution is not None:
-            arguments.update(x0=warm.solution["x"], lam_x0=warm.solution["lam_x"],
-                             lam_g0=warm.solution["lam_g"])
-            if self._warm_solver is None:
-                self._warm_solver = ca.nlpsol("quasi_static_warm", "ipopt", self._nlp,
-                                              dict(self._options, **_WARM))
-            solver = self._warm_solver
-        else:
-            statics = inverse_statics(plant.model, tip=target.tip, payload=plant.payload)
-            arguments["x0"] = self._pack(*self.initial_guess(q0, p0, statics,
-                                                             target.duration))
-            solver = self.solver
-        if self._counter is not None:
-            self._counter.restart()
-        started = time.perf_counter()
-        result = solver(**arguments)
-        seconds = time.perf_counter() - started
-        stats = solver.stats()
-        if stats["return_status"] in INTERRUPTED_STATUSES:
-            raise KeyboardInterrupt
+        statics = None if warm is not None and warm.solution is not None else \
+            inverse_statics(plant.model, tip=target.tip, payload=plant.payload)
+        result, stats, seconds = solve_nlp(
+            self, "quasi_static", lbx, ubx, parameters, warm,
+            lambda: self._pack(*self.initial_guess(q0, p0, statics, target.duration)), _WARM)
         x = np.asarray(result["x"]).ravel()
         states = self._states(x, x0)
         trajectory = OptimalTrajectory(

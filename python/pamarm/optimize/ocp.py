@@ -121,6 +121,28 @@ class _IterationCounter(ca.Callback):
         return [0]
 
 
+def iteration_counter(progress, nlp: dict, options: dict):
+    """The _IterationCounter that calls `progress` every PROGRESS_ITERATIONS IPOPT
+    iterations of `nlp`, added to its solver `options`; None without progress."""
+    if progress is None:
+        return None
+    counter = _IterationCounter(progress, nlp["x"].numel(), nlp["g"].numel(), nlp["p"].numel())
+    options.update(iteration_callback=counter, iteration_callback_step=PROGRESS_ITERATIONS)
+    return counter
+
+
+def not_converged(trajectory, stats: dict, statics) -> NoSolutionError:
+    """The error of a reach IPOPT did not solve although its static pose is reachable
+    (`statics`, the inverse statics at the target): where it stopped and what to try."""
+    target = trajectory.target
+    return NoSolutionError(
+        f"target tip={np.round(target.tip, 4).tolist()} m in {target.duration} s: "
+        f"IPOPT stopped ({stats['return_status']}) after {trajectory.iterations} "
+        f"iterations with the tip {1e3 * trajectory.tip_error:.3f} mm from the target; "
+        f"the static pose is reachable (pressures "
+        f"{np.round(statics.pressures / 1e3, 1).tolist()} kPa): try a longer duration")
+
+
 def solve_nlp(problem, name: str, lbx, ubx, p, warm, cold_start, warm_options=_WARM):
     """One IPOPT solve of a reach NLP (a ReachProblem or QuasiStaticReach: its _nlp, _options,
     _n_equalities, _upper, solver, _warm_solver and _counter): equalities to zero, the other
@@ -415,11 +437,7 @@ class ReachProblem:
         self._options = dict(_IPOPT, jac_g=assembled_jacobian(
             "reach", self.derivatives, self.n, K, x, p, g, g_other, W, residual_row,
             self._point_column))
-        self._counter = None
-        if self.progress is not None:
-            self._counter = _IterationCounter(self.progress, x.numel(), g.numel(), p.numel())
-            self._options.update(iteration_callback=self._counter,
-                                 iteration_callback_step=PROGRESS_ITERATIONS)
+        self._counter = iteration_counter(self.progress, self._nlp, self._options)
         if self.hessian == "limited-memory":
             self._options["ipopt.hessian_approximation"] = "limited-memory"
         else:
@@ -620,10 +638,5 @@ class ReachProblem:
             return replace(continued, iterations=trajectory.iterations + continued.iterations,
                            solve_seconds=trajectory.solve_seconds + continued.solve_seconds)
         if not trajectory.success:
-            raise NoSolutionError(
-                f"target tip={np.round(target.tip, 4).tolist()} m in {target.duration} s: "
-                f"IPOPT stopped ({stats['return_status']}) after {trajectory.iterations} "
-                f"iterations with the tip {1e3 * trajectory.tip_error:.3f} mm from the target; "
-                f"the static pose is reachable (pressures "
-                f"{np.round(statics.pressures / 1e3, 1).tolist()} kPa): try a longer duration")
+            raise not_converged(trajectory, stats, statics)
         return trajectory

@@ -35,7 +35,7 @@ import numpy as np
 from ..arm.description import PAMS_PER_SECTION
 from ..arm.kinematics import bending_vector
 from ..arm.statics import P_MAX_GAUGE, inverse_statics, static_balance
-from ..errors import (InputError, NoSolutionError, require_bool, require_integer,
+from ..errors import (InputError, require_bool, require_integer,
                       require_nonnegative)
 from ..pam.metrics import free_length
 from ..plant import ActuatedArm
@@ -194,13 +194,9 @@ class QuasiStaticReach:
                                      self._point_column),
             hess_lag=assembled_hessian("quasi_static", *arguments, objective, g_other, W, 0,
                                        self._point_column))
-        self._counter = None
-        if self.progress is not None:
-            from .ocp import PROGRESS_ITERATIONS, _IterationCounter
+        from .ocp import iteration_counter
 
-            self._counter = _IterationCounter(self.progress, x.numel(), g.numel(), p.numel())
-            self._options.update(iteration_callback=self._counter,
-                                 iteration_callback_step=PROGRESS_ITERATIONS)
+        self._counter = iteration_counter(self.progress, self._nlp, self._options)
         self.solver = ca.nlpsol("quasi_static_reach", "ipopt", self._nlp, self._options)
         self._warm_solver = None
 
@@ -260,7 +256,7 @@ class QuasiStaticReach:
         on the slow mechanics the rates follow from them). warm: a previous
         OptimalTrajectory of this problem (primal and dual start, small barrier parameter).
         Raises NoSolutionError, with the nearest reachable pose, for an unreachable target."""
-        from .ocp import OptimalTrajectory, ReachTarget, solve_nlp
+        from .ocp import OptimalTrajectory, ReachTarget, not_converged, solve_nlp
 
         if not isinstance(target, ReachTarget):
             raise InputError("target", target, "a ReachTarget")
@@ -299,12 +295,7 @@ class QuasiStaticReach:
         if not trajectory.success:
             if statics is None:
                 statics = inverse_statics(plant.model, tip=target.tip, payload=plant.payload)
-            raise NoSolutionError(
-                f"target tip={np.round(target.tip, 4).tolist()} m in {target.duration} s: "
-                f"IPOPT stopped ({stats['return_status']}) after {trajectory.iterations} "
-                f"iterations with the tip {1e3 * trajectory.tip_error:.3f} mm from the target; "
-                f"the static pose is reachable (pressures "
-                f"{np.round(statics.pressures / 1e3, 1).tolist()} kPa): try a longer duration")
+            raise not_converged(trajectory, stats, statics)
         return trajectory
 
     def _states(self, x, x0):

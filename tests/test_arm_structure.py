@@ -125,9 +125,12 @@ def test_ch6_ratio_rises_with_load():
     assert np.all(np.diff(table["ratio"]) > 0.0), table
 
 
-@pytest.mark.xfail(strict=True, reason="the unpressurized bare sections curl to about 180 deg "
-                   "unloaded (nothing in the model limits them), so the unloaded ratio is about "
-                   "3 instead of the seed's 1.15 (docs/arm_statics.md)")
+@pytest.mark.xfail(strict=True, reason="the bare arm reaches about a third of the ossicle "
+                   "arm's area unloaded (ratio 2.6 here, 3.2 over the shrink sweep; seed 1.15): "
+                   "its passive sections swing back under the lower arm's weight and its "
+                   "pressurized ones shorten as their tubes fold; limiting the bare curl, the "
+                   "tubes' bending stiffness or sub-segments do not close it "
+                   "(benchmarks/bench_bare_sections.py, docs/arm_statics.md)")
 def test_ch6_unloaded_ratio_near_one():
     table, _ = ossicle_area_ratio(loads=(0.0,), n_steps=4)
     assert 0.8 <= table["ratio"][0] <= 1.5

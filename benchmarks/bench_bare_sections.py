@@ -226,7 +226,9 @@ def main():
           "ratio unloaded (sweep mean) | ratio 0 g, 250 g (s = 0.091) | unconverged")
     for name, options, confinement in [(n, o, None) for n, o in variants] + [
             (f"baseline at c = {c:g} (not Ch. 5: what Ch. 6 would take)", {}, c)
-            for c in STRONGER_TUBES]:
+            for c in STRONGER_TUBES] + [
+            (f"bending limit at c = {STRONGER_TUBES[-1]:g} (not Ch. 5)", {"bending_limit": True},
+             STRONGER_TUBES[-1])]:
         confinement = calibrated(options) if confinement is None else confinement
         one = SubsegmentArm(with_confinement(with_ossicles(default_arm(1), False), confinement),
                             **options)

@@ -8,9 +8,10 @@ the block declares), which pamarm.fmu.build_component_fmu compiles like any comp
   to the rounding of the sum of the steps. Breakpoints are therefore taken TIME_RESOLUTION
   early: a table that switches at 0.1 s switches at the communication point 0.1 s, as the
   Python block does, although the clock may read 0.1 - 1e-17.
-- sum, state_feedback and the compiled FunctionBlock laws (pressure_loop): stateless laws
-  of their inputs, y = f(u).
-- pid, pressure_pid (pamarm.controllers.PressurePid in a ControllerBlock) and tip_cascade
+- sum, state_feedback and the compiled FunctionBlock laws: stateless laws of their inputs,
+  y = f(u).
+- pid, pressure_pid (pamarm.controllers.PressurePid in a ControllerBlock), pressure_loop
+  (a ModelFollowingLoop: the reference model, the held set points) and tip_cascade
   (a TrackingCascade: the plan at its own clock, the tip LQR with its conditional integral,
   the flow inversion): discrete-time laws advanced once per master step, x_next = f(x, u),
   y = g(x, u), what the Python block computes in step() and update_outputs(): a
@@ -30,6 +31,7 @@ from ..components.base import Component, Variable
 from ..controllers.block import ControllerBlock
 from ..controllers.discrete import PressurePid
 from ..controllers.feedforward import TrackingCascade
+from ..controllers.following import ModelFollowingLoop
 from ..cosim.blocks import FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
 from ..errors import InputError
 from ..fmu.model_description import BASE_UNITS
@@ -91,9 +93,9 @@ def block_component(block, input_units, output_units, start_time: float,
 
 def _discrete(block) -> bool:
     """Whether the block is a discrete-time law this module writes (Pid, PressurePid,
-    TrackingCascade)."""
-    return isinstance(block, Pid) or (isinstance(block, ControllerBlock)
-                                      and isinstance(block.controller, (PressurePid, TrackingCascade)))
+    ModelFollowingLoop, TrackingCascade)."""
+    return isinstance(block, Pid) or (isinstance(block, ControllerBlock) and isinstance(
+        block.controller, (PressurePid, ModelFollowingLoop, TrackingCascade)))
 
 
 def _discrete_law(block, h: float, input_units):
@@ -101,6 +103,8 @@ def _discrete_law(block, h: float, input_units):
     every h seconds, as its Python step() and update_outputs() compute them."""
     if isinstance(block, ControllerBlock) and isinstance(block.controller, TrackingCascade):
         return _tracking_law(block, h)
+    if isinstance(block, ControllerBlock) and isinstance(block.controller, ModelFollowingLoop):
+        return _following_law(block, h)
     if isinstance(block, Pid):
         states = [Variable("integral", "1", "integral of the error (error unit times s)", 0.0),
                   Variable("filtered_error", input_units[0], "the derivative filter's error", 0.0),
@@ -136,6 +140,23 @@ def _discrete_law(block, h: float, input_units):
                                 filtered + alpha * (error - filtered), 1.0)
             return x_next, saturated
     return states, lambda x, u: law(x, u)[0], lambda x, u: law(x, u)[1]
+
+
+def _following_law(block, h: float):
+    """(states, update, output) of a ControllerBlock of a ModelFollowingLoop: its own
+    update and output Functions (the reference model, the held set points, started)."""
+    loop = block.controller
+    if abs(h - loop.dt) > 1e-9 * loop.dt:
+        raise InputError(f"blocks.{block.name} sample", h, f"the controller's sample time {loop.dt} s")
+    n, size = loop.n, loop.layout.size
+    states = ([Variable(f"p_ref[{k + 1}]", "Pa", f"reference model pressure of PAM {k + 1} "
+                        "(absolute)", 0.0) for k in range(n)]
+              + [Variable(f"u_held[{k + 1}]", "Pa", f"set point of PAM {k + 1} held over the "
+                          "sample (absolute)", 0.0) for k in range(n)]
+              + [Variable("started", "1", "1 once the first sample has been taken", 0.0)])
+    update, output = loop.functions
+    return (states, lambda x, u: update(x, u[:size], u[size:]),
+            lambda x, u: output(x, u[:size], u[size:]))
 
 
 def _tracking_law(block, h: float):
@@ -255,7 +276,7 @@ def _input_law(block, u):
         return block.function(u)
     raise InputError(f"blocks.{block.name}", type(block).__name__,
                      "a block with an FMU form (step, ramp, table, csv, playback, sum, "
-                     "state_feedback, pressure_loop, pid, pressure_pid, tip_cascade)")
+                     "state_feedback, pid, pressure_pid, pressure_loop, tip_cascade)")
 
 
 def block_fmu(block, input_units, output_units, start_time: float, fmi_version: int = 2,

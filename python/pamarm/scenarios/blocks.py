@@ -5,7 +5,7 @@ sums."""
 
 import numpy as np
 
-from ..cosim.blocks import Constant, FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
+from ..cosim.blocks import Constant, Pid, Ramp, StateFeedback, Step, Sum, Table
 from ..errors import InputError, require_finite, require_integer
 from ..units import P_ATM, quantity
 from .plant import scenario_plant
@@ -74,21 +74,29 @@ def tip_cascade_block(scenario: Scenario, name: str, options: dict, step: float)
 
 
 def pressure_loop_block(scenario: Scenario, name: str, options: dict, step: float):
-    """Per-PAM first-order pressure loops by valve-flow inversion
-    (pamarm.controllers.PressureInversion): the chamber pressures follow the set points with
-    the time constant of the optimizer's set-point model. Inputs q[k], qd[k] (arm), p[k]
-    (chamber, absolute Pa), s[k] (valve spool), p_set[k] (gauge Pa); outputs u[k]. Stateless:
-    a FunctionBlock, evaluated in C by the compiled loop."""
-    from ..controllers import PressureInversion
+    """Per-PAM model-following pressure loops (pamarm.controllers.ModelFollowingLoop): the
+    chamber pressures follow the optimizer's set-point model p' = (p_set - p) / tau, which
+    the block integrates itself, by valve-flow inversion of its rate, the inverse spool lag
+    and feedback (feedback_time) on the error left. Inputs q[k], qd[k] (arm), p[k] (chamber,
+    absolute Pa), s[k] (valve spool), p_set[k] (gauge Pa); outputs u[k]. Sampled at the
+    master step."""
+    from ..controllers import ControllerBlock, ModelFollowingLoop
+    from ..controllers.following import DEFAULT_FEEDBACK_TIME, JACOBI_FEEDBACK_TIME
 
     plant = _plant(scenario, name, options)
     tau = quantity(options.get("time_constant", plant.pressure_time_constant), "s",
                    f"blocks.{name}.time_constant")
-    controller = PressureInversion(plant, step, time_constant=tau, gauge=True)
+    jacobi = scenario.master["algorithm"] == "jacobi"
+    feedback = quantity(options.get("feedback_time", JACOBI_FEEDBACK_TIME if jacobi else DEFAULT_FEEDBACK_TIME),
+                        "s", f"blocks.{name}.feedback_time")
+    try:
+        controller = ModelFollowingLoop(plant, step, tau, feedback, spool_inverse=not jacobi, gauge=True)
+    except InputError as error:
+        raise InputError(f"blocks.{name}.{error.field}", error.value, error.expected) from None
     index = range(1, plant.n + 1)
-    measurements, units = plant.layout.names(), plant.layout.units()
-    return FunctionBlock(name, controller.command_function, measurements + [f"p_set[{k}]" for k in index],
-                         [f"u[{k}]" for k in index], units + ["Pa"] * plant.n, ["1"] * plant.n)
+    return ControllerBlock(name, controller, plant.layout.names(), [f"p_set[{k}]" for k in index],
+                           [f"u[{k}]" for k in index], plant.layout.units(), ["Pa"] * plant.n,
+                           ["1"] * plant.n)
 
 
 def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: float = 0.05):

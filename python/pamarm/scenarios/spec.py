@@ -348,7 +348,7 @@ _BLOCK_KEYS = {
     "playback": {"file", "columns", "time_column", "units", "interpolation"},
     "pid": {"kp", "ki", "kd", "filter_time", "output_min", "output_max", "unit_in", "unit_out", "bias"},
     "pressure_pid": {"n", "kp", "ki", "kd", "filter_time", "tracking_time"},
-    "pressure_loop": {"arm", "supply", "time_constant"},
+    "pressure_loop": {"arm", "supply", "time_constant", "feedback_time"},
     "tip_cascade": {"arm", "supply", "plan"},
     "mpc": {"arm", "supply", "target", "sample_time", "horizon", "moves", "time_constant", "model",
             "tip_scale", "pressure_scale", "rate_scale", "pressure_min", "pressure_max", "step_limit",

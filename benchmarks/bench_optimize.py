@@ -3,7 +3,7 @@ convergence, cold solve median and max, warm (targets moved 5 mm) median, and th
 played on the full dynamic plant (CVODES on ActuatedArm.setpoint_ode of the arm FMU's
 ArmBuild, set points held per interval, then held 1 s as in scenarios/reach_target.toml):
 tip at the end of the hold ("rest") and along the path against the plan, median and max.
-The targets (fixed seed) are equilibria of random pressures on the FMU's arm, so all are
+The targets (pamarm.arm.workspace.spread_targets, fixed seed) are equilibria of random pressures on the FMU's arm, so all are
 reachable: near the hanging tip, mid, large, the far side (proximal and distal sections
 bent against each other) and the boundary (a PAM at 621 kPa).
 
@@ -24,7 +24,8 @@ import numpy as np
 from pamarm.arm.build import ArmBuild
 from pamarm.arm.description import default_arm
 from pamarm.arm.dynamics import ArmModel
-from pamarm.arm.statics import P_MAX_GAUGE, forward_statics, inverse_statics
+from pamarm.arm.statics import inverse_statics
+from pamarm.arm.workspace import spread_targets
 from pamarm.errors import NoSolutionError
 from pamarm.optimize import DEFAULT_DAMPING, FORMULATIONS, ReachProblem, ReachTarget
 from pamarm.plant import ActuatedArm
@@ -41,48 +42,13 @@ REACHES = {"bench": OFFSET, "sideways": np.array([-0.04, 0.02, -0.02]),
 cold iteration counts move by tens from one reach to the next."""
 
 
-SEED = 15
-"""The target set's random seed."""
-
 HOLD_SECONDS = 1.0
 """The hold after the reach before the tip counts as at rest (reach_target.toml: 2 s + 1 s)."""
-
-
-KINDS = {"near": (0.02, 0.1), "mid": (0.05, 0.25), "large": (0.2, 0.6),
-         "far side": (0.1, 0.4), "boundary": (0.05, 0.25)}
-"""Target kinds in turn and their gauge pressure range (fractions of 621 kPa)."""
 
 
 PLAYBACK_TOLERANCES = {"rtol": 1e-8, "atol": 1e-10}
 """CVODES tolerances of the playback: micrometres on the tip, a few times faster than the
 plant's defaults."""
-
-
-def spread_targets(plant, count, seed=SEED):
-    """`count` reachable tips (m) with their kind, the KINDS in turn: equilibria (forward
-    statics) of random gauge pressures on one or two PAMs per section; "far side": the
-    proximal section bent against the distal ones; "boundary": a PAM at 621 kPa."""
-    rng = np.random.default_rng(seed)
-    sections = plant.n // 3
-    targets = []
-    while len(targets) < count:
-        kind = list(KINDS)[len(targets) % len(KINDS)]
-        low, high = KINDS[kind]
-        pressures = np.zeros(plant.n)
-        first = int(rng.integers(3))
-        for i in range(sections):
-            pams = rng.choice(3, size=int(rng.integers(1, 3)), replace=False)
-            if kind == "far side":
-                pams = [first] if i == 0 else [(first + 1 + int(rng.integers(2))) % 3]
-            pressures[3 * i + np.asarray(pams)] = rng.uniform(low, high, len(pams)) * P_MAX_GAUGE
-        if kind == "boundary":
-            pressures[int(np.argmax(pressures))] = P_MAX_GAUGE
-        try:
-            tip = forward_statics(plant.model, pressures, plant.payload).tip
-        except NoSolutionError:
-            continue
-        targets.append((kind, tip))
-    return targets
 
 
 def playback_errors(plant, trajectory):
@@ -111,7 +77,7 @@ def spread(plant, formulation, duration, count):
           f"{duration} s reaches")
     print("kind      reach_mm cold_it cold_s cold_cpu warm_it warm_s rest_mm path_mm")
     rows = []
-    for kind, tip in spread_targets(plant, count):
+    for kind, tip in spread_targets(plant.model, count, payload=plant.payload):
         row = {"kind": kind, "reach": np.linalg.norm(tip - hanging)}
         try:
             wall, cpu = time.perf_counter(), time.process_time()

@@ -5,6 +5,9 @@ seed's order (distal section first, then towards the base, Sec. 6.3), the equili
 positions form a cone-like set (Fig. 6.9); its projection on the plane perpendicular to
 gravity is bounded with shapely's concave hull (Fig. 6.10) and the bounded areas of the arm
 with and without ossicles are compared (Fig. 6.11).
+
+`spread_targets` draws reachable tip targets over the workspace (equilibria of random
+pressures), the target set of the reach benchmarks and of the co-simulated reach test.
 """
 
 from dataclasses import dataclass, field
@@ -13,10 +16,10 @@ from itertools import product
 import numpy as np
 import shapely
 
-from ..errors import (InputError, require_finite, require_integer, require_nonnegative,
-                      require_number)
+from ..errors import (InputError, NoSolutionError, require_finite, require_integer,
+                      require_nonnegative, require_number)
 from .description import PAMS_PER_SECTION
-from .statics import P_MAX_GAUGE, PressureRamp
+from .statics import P_MAX_GAUGE, PressureRamp, forward_statics
 
 SEED_SHRINK = 0.091
 """Shrink factor of Seed Sec. 6.3.2 (0 = convex hull), chosen there as the minimum-ratio one."""
@@ -125,3 +128,42 @@ def workspace(model, payload=0.0, *, p_max=P_MAX_GAUGE, n_steps=8, shrink=SEED_S
     region = bounded_region(planar, shrink)
     return Workspace(payload=payload, ossicles=ossicles, traces=traces, planar=planar,
                      region=region, area=float(region.area), unconverged=failures)
+
+
+TARGET_SEED = 15
+"""The random seed of the spread target set (benchmarks/bench_optimize.py, bench_reach_cosim.py,
+tests/test_reach_cosim.py)."""
+
+TARGET_KINDS = {"near": (0.02, 0.1), "mid": (0.05, 0.25), "large": (0.2, 0.6),
+                "far side": (0.1, 0.4), "boundary": (0.05, 0.25)}
+"""Target kinds in turn and their gauge pressure range (fractions of P_MAX_GAUGE)."""
+
+
+def spread_targets(model, count: int, seed: int = TARGET_SEED, payload: float = 0.0) -> list:
+    """`count` reachable tips (m) with their kind, [(kind, tip)], the TARGET_KINDS in turn:
+    equilibria (forward statics, Seed Eqs. 5.21-5.22) of random gauge pressures on one or
+    two PAMs per section; "far side": the proximal section bent against the distal ones;
+    "boundary": a PAM at P_MAX_GAUGE (621 kPa). Pressure draws without an equilibrium are
+    skipped, so the list depends on the model and the seed only."""
+    require_integer("count", count, 0)
+    rng = np.random.default_rng(seed)
+    n = model.n_q
+    targets = []
+    while len(targets) < count:
+        kind = list(TARGET_KINDS)[len(targets) % len(TARGET_KINDS)]
+        low, high = TARGET_KINDS[kind]
+        pressures = np.zeros(n)
+        first = int(rng.integers(PAMS_PER_SECTION))
+        for i in range(n // PAMS_PER_SECTION):
+            pams = rng.choice(PAMS_PER_SECTION, size=int(rng.integers(1, 3)), replace=False)
+            if kind == "far side":
+                pams = [first] if i == 0 else [(first + 1 + int(rng.integers(2))) % PAMS_PER_SECTION]
+            pressures[PAMS_PER_SECTION * i + np.asarray(pams)] = rng.uniform(low, high, len(pams)) * P_MAX_GAUGE
+        if kind == "boundary":
+            pressures[int(np.argmax(pressures))] = P_MAX_GAUGE
+        try:
+            tip = forward_statics(model, pressures, payload).tip
+        except NoSolutionError:
+            continue
+        targets.append((kind, np.asarray(tip, dtype=float)))
+    return targets

@@ -32,7 +32,6 @@ import numpy as np
 
 from ..errors import InputError, require_bool, require_positive
 from ..plant import ActuatedArm
-from ..units import P_ATM
 from .discrete import COMMAND_LIMIT, _vector
 from .inversion import PressureInversion
 

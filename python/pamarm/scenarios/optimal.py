@@ -134,24 +134,39 @@ def play_optimal(scenario: Scenario, out_dir, echo=print, progress=None) -> Opti
 
 
 def reach_summary(frame, plan: OptimalPlan) -> dict:
-    """The final co-simulated tip (m) against the OCP's prediction and the target: the
-    distances in m; None values when the arm's tip_position is not recorded."""
+    """The co-simulated tip (m) against the OCP's plan and the target: at the end
+    (from_prediction_m, from_target_m), the largest distance from the planned tip over the
+    plan's nodes (path_m; the co-simulated tip interpolated linearly between the recorded
+    rows at each node's time) and the tip's speed over the last recorded interval
+    (tip_speed_m_s); None values when the arm's tip_position is not recorded."""
     columns = [f"arm.tip_position[{k}]" for k in (1, 2, 3)]
     target = np.asarray(plan.trajectories[-1].target.tip)
     if not all(c in frame.columns for c in columns):
         return {"target_m": target.tolist(), "tip_m": None, "from_prediction_m": None,
-                "from_target_m": None}
-    tip = frame[columns].iloc[-1].to_numpy(dtype=float)
-    predicted = plan.trajectories[-1].tip[-1]
+                "from_target_m": None, "path_m": None, "tip_speed_m_s": None}
+    times = frame["time"].to_numpy(dtype=float)
+    tips = frame[columns].to_numpy(dtype=float)
+    tip, predicted = tips[-1], plan.trajectories[-1].tip[-1]
+    nodes = plan.frame["time"].to_numpy(dtype=float)
+    inside = nodes <= times[-1] + 1e-9
+    planned = plan.frame[[f"tip.{axis}" for axis in "xyz"]].to_numpy(dtype=float)[inside]
+    played = np.column_stack([np.interp(nodes[inside], times, tips[:, k]) for k in range(3)])
+    speed = (float(np.linalg.norm(tips[-1] - tips[-2]) / (times[-1] - times[-2]))
+             if len(times) > 1 else None)
     return {"target_m": target.tolist(), "tip_m": tip.tolist(),
             "from_prediction_m": float(np.linalg.norm(tip - predicted)),
-            "from_target_m": float(np.linalg.norm(tip - target))}
+            "from_target_m": float(np.linalg.norm(tip - target)),
+            "path_m": float(np.max(np.linalg.norm(played - planned, axis=1))),
+            "tip_speed_m_s": speed}
 
 
 def format_reach(reach: dict) -> str:
     """reach_summary as one line in mm."""
     if reach["tip_m"] is None:
         return "reach: the arm's tip_position is not recorded; add it to [outputs] signals"
+    speed = "" if reach["tip_speed_m_s"] is None else \
+        f", moving {reach['tip_speed_m_s'] * 1e3:.2f} mm/s at the end"
     return (f"reach: co-simulated tip {np.round(np.array(reach['tip_m']) * 1e3, 2).tolist()} mm; "
             f"{reach['from_prediction_m'] * 1e3:.3f} mm from the OCP prediction, "
-            f"{reach['from_target_m'] * 1e3:.3f} mm from the target")
+            f"{reach['from_target_m'] * 1e3:.3f} mm from the target; path within "
+            f"{reach['path_m'] * 1e3:.3f} mm of the plan at its nodes{speed}")

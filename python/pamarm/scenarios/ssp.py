@@ -92,11 +92,12 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path, warn=_warn_on_stde
     from .runner import build_system
 
     out_path = Path(out_path)
-    if wants_optimal(scenario):
-        play_optimal(scenario, out_path.parent, echo=lambda line: None)
     # the blocks are designed for the coupling the importers run (Jacobi): the pressure
     # loop's gains depend on it (scenarios.blocks.pressure_loop_block)
-    system = build_system(scenario.override({"master.algorithm": "jacobi"}), fmu_paths)
+    coupled = scenario.override({"master.algorithm": "jacobi"})
+    if wants_optimal(coupled):
+        play_optimal(coupled, out_path.parent, echo=lambda line: None)
+    system = build_system(coupled, fmu_paths)
     system.compile()
     constants = {s.name for s in scenario.blocks if s.type == "constant"}
     paths = {c.name: Path(fmu_paths[c.name]) for c in scenario.components}

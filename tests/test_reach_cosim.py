@@ -1,0 +1,60 @@
+"""The plan holds in the co-simulation (issue 15, item 1): five reach targets spread over the
+workspace, each solved by the default formulation on the main job's own plant and played in
+its FMU co-simulation (supply, nine valves, nine chambers, the arm; the set points held
+per interval through the model-following pressure loops), as `pamarm run` does it for a
+variant of scenarios/reach_target.toml with that target.
+
+Asserted per target: the OCP converges and reaches the target to 1e-6 m; the co-simulated
+tip, one second after the reach (3 s), is within 1 mm of the plan's final tip and the arm
+is at rest; along the way the co-simulated tip stays within 5 mm of the planned tip at
+every node of the plan.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pamarm.arm.workspace import spread_targets
+from pamarm.scenarios.plant import scenario_plant
+from pamarm.scenarios.runner import run_scenario
+from pamarm.scenarios.spec import load_scenario
+
+SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "reach_target.toml"
+
+CHOSEN = {0: "near", 3: "far side", 11: "mid", 19: "boundary", 6: "the longest reach"}
+"""Indices into spread_targets(plant.model, 20) (the benchmarks' set, seed 15): the first
+near and far-side targets (the proximal section bent against the distal ones), a mid
+reach, a boundary one (a PAM at 621 kPa in the drawn equilibrium) and the longest reach of
+the set."""
+
+
+@pytest.fixture(scope="module")
+def targets():
+    scenario = load_scenario(SCENARIO)
+    plant = scenario_plant(scenario)
+    hanging = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
+    drawn = spread_targets(plant.model, 20, payload=plant.payload)
+    reaches = [np.linalg.norm(tip - hanging) for _, tip in drawn]
+    assert int(np.argmax(reaches)) == 6 and reaches[6] > 0.5     # CHOSEN's longest reach
+    return scenario, drawn
+
+
+@pytest.mark.parametrize("index", sorted(CHOSEN), ids=[CHOSEN[k] for k in sorted(CHOSEN)])
+def test_the_plan_holds_in_the_cosimulation(targets, index, tmp_path):
+    base, drawn = targets
+    kind, tip = drawn[index]
+    scenario = base.override({"optimization.targets": [{"time": 2.0, "tip_position": tip.tolist()}]})
+    summaries = []
+    (_, result, _), = run_scenario(scenario, tmp_path, plots=False, echo=lambda line: None,
+                                   report=summaries.append)
+    assert result.complete
+    plan = pd.read_csv(tmp_path / "reach_target_optimal.csv", comment="#")
+    planned = plan[[f"tip.{axis}" for axis in "xyz"]].to_numpy(float)
+    assert np.linalg.norm(planned[-1] - tip) < 1e-6                 # the OCP reaches the target
+    reach = summaries[0]["reach"]
+    assert reach["from_prediction_m"] < 1e-3, reach                 # at rest within 1 mm
+    assert reach["path_m"] < 5e-3, reach                            # the path within 5 mm
+    at_rest = result.frame[[f"arm.qd[{k}]" for k in range(1, 10)]].iloc[-1].to_numpy(float)
+    assert np.max(np.abs(at_rest)) < 1e-3

@@ -37,12 +37,13 @@ from .inversion import PressureInversion
 
 DEFAULT_FEEDBACK_TIME = 5e-3
 """s: time constant of the feedback on the pressure error left after the feedforward
-(5 master steps at 1 ms; docs/cosim.md measures 2-20 ms)."""
+(5 master steps at 1 ms; docs/cosim.md compares 2-20 ms)."""
 
-JACOBI_FEEDBACK_TIME = 20e-3
+JACOBI_FEEDBACK_TIME = 10e-3
 """s: the feedback time constant under a Jacobi master (and in the FMU importers), where
 the command acts two steps later than under Gauss-Seidel and the spool is not measured at
-the start of the step it moves over (no spool inverse there)."""
+the start of the step it moves over (no spool inverse there; docs/cosim.md compares
+10-50 ms)."""
 
 
 class ModelFollowingLoop:

@@ -398,10 +398,11 @@ REACH_SIGNALS = ["chamber1.p", "valve1.spool_position", "arm.q[1]", "arm.tip_pos
 @pytest.mark.slow
 @pytest.mark.parametrize("importer", IMPORTERS)
 def test_reach_target_in_the_importers_equals_pamarm_jacobi(reach, importer):
-    """The pressure loop is a stateless law from the FMUs' outputs to the valves' commands, a
-    feedthrough FMU between them: the importers and `pamarm run` Jacobi compute its command
-    at t + h from the measurements of t alike, so the exported reach_target is `pamarm run`
-    Jacobi to 1e-9 over 0.5 s (the loop's commands too, as libcosim reports them)."""
+    """The pressure loop is a discrete-time law (its reference model advanced once per step)
+    from the FMUs' outputs to the valves' commands, a feedthrough FMU between them: the
+    importers and `pamarm run` Jacobi compute its command at t + h from the measurements of t
+    alike, so the exported reach_target is `pamarm run` Jacobi to 1e-9 over 0.5 s (the loop's
+    commands too, as libcosim reports them)."""
     scenario = load_scenario(SCENARIOS / "reach_target.toml").override({
         "blocks.setpoints.file": str(reach / "reach_target_optimal.csv"), "master.stop_time": 0.5,
         "master.algorithm": "jacobi", "master.output_interval": "1ms", "outputs.signals": ["*"]})

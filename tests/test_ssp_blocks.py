@@ -405,7 +405,8 @@ def test_reach_target_in_the_importers_equals_pamarm_jacobi(reach, importer):
     commands too, as libcosim reports them)."""
     scenario = load_scenario(SCENARIOS / "reach_target.toml").override({
         "blocks.setpoints.file": str(reach / "reach_target_optimal.csv"), "master.stop_time": 0.5,
-        "master.algorithm": "jacobi", "master.output_interval": "1ms", "outputs.signals": ["*"]})
+        "master.algorithm": "jacobi", "master.input_derivatives": False, "master.output_interval": "1ms",
+        "outputs.signals": ["*"]})
     archive = export_ssp(scenario, fmu_paths(scenario), reach / f"jacobi-{importer}.ssp",
                          warn=lambda m: None)
     ours = run_scenario(scenario, reach / f"run-{importer}", plots=False, echo=lambda line: None)[0][1].frame

@@ -17,6 +17,8 @@ Variants of the bare section:
   unloaded curl past 180 deg set the unloaded ratio?);
 * tube bending: the latex tubes' own bending stiffness, E_1I (pi/4)(R0^4 - (R0 - t0)^4)
   theta^2 / (2 L_j) per PAM, no fitted number;
+* the arm PAM's dead band (issue 16 item 4, 186 kPa from the Ch. 3 statements) in both
+  arms;
 * stronger tubes: the baseline with pam_confinement far above Ch. 5's (what Ch. 6 would
   need; a diagnosis, not a calibration);
 * K sub-segments (+ tube bending): every bare section as K constant-curvature arcs of
@@ -35,6 +37,7 @@ Run: .venv/bin/python benchmarks/bench_bare_sections.py   (prints figures; no as
 
 import os
 import time
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
@@ -52,6 +55,10 @@ from pamarm.pam.actuator import actuator_force
 
 LOADS = (0.0, 0.25)
 
+DEADBAND = 186.0e3
+"""Pa: the arm PAM's dead band derived from the Ch. 3 statements (docs/arm_statics.md); the
+preset has 0."""
+
 STRONGER_TUBES = (150.0, 600.0)
 """pam_confinement values far above the Ch. 5 calibration (13), run to show how strong the
 bare tubes would have to be for the Ch. 6 ratios; a diagnosis, not a fit."""
@@ -62,7 +69,8 @@ class SubsegmentArm:
     the interface pamarm.arm.statics needs (potential, pam_forces, description, n_q, tip
     and angles). Ossicle sections stay one arc with the model's own stack and limit."""
 
-    def __init__(self, arm, segments=1, tube_bending=False, bending_limit=False):
+    def __init__(self, arm, segments=1, tube_bending=False, bending_limit=False,
+                 pam_deadband=None):
         self.arm, self.segments = arm, segments
         self.counts = [1 if s.ossicles else segments for s in arm.sections]
         subs = []
@@ -77,6 +85,8 @@ class SubsegmentArm:
         self.description = arm.replace(sections=tuple(subs))
         base = ArmModel(self.description, slack=True, contact=True, buckling=False)
         pams = ArmModel(arm).pams
+        if pam_deadband is not None:
+            pams = [replace(pam, deadband_pressure=pam_deadband) for pam in pams]
         self.n_q = base.n_q
         q, m, P = base._q, ca.SX.sym("m"), ca.SX.sym("P", self.n_q)
         energy, forces, first = base.potential(q, m), [None] * self.n_q, 0
@@ -146,7 +156,7 @@ def largest_angle(model, payload):
     return best
 
 
-def bare_points(model, payload, n_steps=8):
+def tip_points(model, payload, n_steps=8):
     """Tip points of the 27 one-active-PAM motions, distal first (pamarm.arm.workspace)."""
     points, failures = [], 0
     for combination in combinations(model.arm.n_sections):
@@ -177,20 +187,24 @@ def calibrated(options):
 
 
 def checks():
-    """K = 1 equals ArmModel (seed physics); K equal arcs compose the constant-curvature arc."""
-    bare = with_ossicles(default_arm(3), False).replace(payload_mass=0.1)
-    own, reference = SubsegmentArm(bare), ArmModel(bare, **SEED_PHYSICS)
+    """K = 1 equals ArmModel (seed physics) with and without ossicles; K equal arcs compose
+    the constant-curvature arc."""
     rng = np.random.default_rng(4)
     q, P = rng.uniform(-0.03, 0.01, 9), rng.uniform(0.0, 621e3, 9)
-    gap = abs(float(own.potential(q, 0.1)) - float(reference.potential(q, 0.1)))
-    force_gap = np.max(np.abs(np.asarray(own.pam_forces(q, P)) - np.asarray(
-        reference.pam_forces(q, P))))
+    gaps = []
+    for ossicles in (False, True):
+        arm = with_ossicles(default_arm(3), ossicles).replace(payload_mass=0.1)
+        own, reference = SubsegmentArm(arm), ArmModel(arm, **SEED_PHYSICS)
+        gaps.append(max(abs(float(own.potential(q, 0.1)) - float(reference.potential(q, 0.1))),
+                        np.max(np.abs(np.asarray(own.pam_forces(q, P))
+                                      - np.asarray(reference.pam_forces(q, P))))))
+    bare = with_ossicles(default_arm(3), False)
     split = SubsegmentArm(bare, segments=2)
     q_split = np.concatenate([np.tile(q[3 * i:3 * i + 3] / 2.0, 2) for i in range(3)])
     tip_gap = np.max(np.abs(np.asarray(split.tip_position(q_split))
-                            - np.asarray(reference.tip_position(q))))
-    print(f"checks: K = 1 against ArmModel: potential {gap:.1e} J, forces {force_gap:.1e} N; "
-          f"two equal arcs against one arc: tip {tip_gap:.1e} m")
+                            - np.asarray(ArmModel(bare).tip_position(q))))
+    print(f"checks: K = 1 against ArmModel (potential J, forces N): bare {gaps[0]:.1e}, "
+          f"ossicles {gaps[1]:.1e}; two equal arcs against one arc: tip {tip_gap:.1e} m")
 
 
 def distal_stage(payload=0.25):
@@ -215,13 +229,16 @@ def main():
     distal_stage()
     start = time.perf_counter()
     braced = ArmModel(default_arm(3), **SEED_PHYSICS)
-    ossicle = {load: workspace(braced, load).planar for load in LOADS}
+    braced_points = {load: workspace(braced, load).planar for load in LOADS}
     print("ossicle arm areas (cm^2): " + ", ".join(
-        f"{load * 1e3:g} g {bounded_region(ossicle[load]).area * 1e4:.0f}" for load in LOADS))
+        f"{load * 1e3:g} g {bounded_region(braced_points[load]).area * 1e4:.0f}"
+        for load in LOADS))
     variants = [("baseline", {}), ("bending limit", {"bending_limit": True}),
                 ("tube bending", {"tube_bending": True}),
                 ("2 sub-segments + tube bending", {"segments": 2, "tube_bending": True}),
-                ("3 sub-segments + tube bending", {"segments": 3, "tube_bending": True})]
+                ("3 sub-segments + tube bending", {"segments": 3, "tube_bending": True}),
+                (f"the arm PAM's Ch. 3 dead band, {DEADBAND / 1e3:g} kPa (both arms)",
+                 {"pam_deadband": DEADBAND})]
     print("variant | bare 500 g at the default c = 13 (deg) | c (Ch. 5) | bare 0 / 500 / 1134 g (deg) | bare area 0 / 250 g (cm^2) | "
           "ratio unloaded (sweep mean) | ratio 0 g, 250 g (s = 0.091) | unconverged")
     for name, options, confinement in [(n, o, None) for n, o in variants] + [
@@ -238,8 +255,13 @@ def main():
         three = SubsegmentArm(with_confinement(with_ossicles(default_arm(3), False),
                                                confinement), **options)
         bare, failures = {}, 0
+        if "pam_deadband" in options:
+            own = SubsegmentArm(default_arm(3), pam_deadband=options["pam_deadband"])
+            ossicle = {load: tip_points(own, load)[0] for load in LOADS}
+        else:
+            ossicle = braced_points
         for load in LOADS:
-            bare[load], failed = bare_points(three, load)
+            bare[load], failed = tip_points(three, load)
             failures += failed
         areas = {load: bounded_region(bare[load]).area for load in LOADS}
         ratios = {load: bounded_region(ossicle[load]).area / areas[load] for load in LOADS}

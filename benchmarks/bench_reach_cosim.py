@@ -8,7 +8,9 @@ hold. Per target and as median / max over the set:
   nodes (mm),
 - speed: the tip's speed at 3 s (mm/s),
 - dp: the largest and the RMS difference of the chamber pressures from the planned pressure
-  model p' = (u - p) / tau with the plan's set points held (kPa; 1 ms samples).
+  model p' = (u - p) / tau with the plan's set points held (kPa; 1 ms samples),
+- plant path: the same plan on the CasADi set-point plant (CVODES, bench_optimize's
+  playback_errors): the collocation's own error, the floor of the co-simulated path.
 The targets are pamarm.arm.workspace.spread_targets (seed 15) on the scenario's plant, as
 benchmarks/bench_optimize.py; `--main` plays the main job's own target only.
 
@@ -24,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bench_optimize import playback_errors
+
 from pamarm.arm.workspace import spread_targets
 from pamarm.controllers.following import reference_pressures
 from pamarm.errors import NoSolutionError
@@ -37,7 +41,8 @@ SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "reach_target.tom
 
 
 def play(scenario, out_dir):
-    """(plan, summary, dp_max, dp_rms, solve wall s, cosim wall s) of one scenario variant."""
+    """(plan, summary, dp_max, dp_rms, solve wall s, cosim wall s, plant path m) of one
+    scenario variant."""
     started = time.perf_counter()
     plan = optimize_scenario(scenario, out_dir)
     solved = time.perf_counter() - started
@@ -59,8 +64,9 @@ def play(scenario, out_dir):
     model = reference_pressures(frame["time"].to_numpy(float), nodes["time"].to_numpy(float),
                                 set_points, start, tau)
     error = pressures - model
+    _, plant_path = playback_errors(scenario_plant(scenario), plan.trajectories[-1])
     return (plan, reach_summary(frame, plan), float(np.abs(error).max()),
-            float(np.sqrt(np.mean(error ** 2))), solved, played)
+            float(np.sqrt(np.mean(error ** 2))), solved, played, plant_path)
 
 
 def main():
@@ -81,28 +87,30 @@ def main():
         cases = spread_targets(plant.model, args.targets, payload=plant.payload)
     print(f"load {os.getloadavg()[0]:.2f}; {len(cases)} targets, master "
           f"{base.master['algorithm']}")
-    print("kind      reach_mm solve_s cosim_s rest_mm path_mm speed_mm_s dp_max_kPa dp_rms_kPa")
+    print("kind      reach_mm solve_s cosim_s rest_mm path_mm speed_mm_s dp_max_kPa dp_rms_kPa "
+          "plant_path_mm")
     rows = []
     with tempfile.TemporaryDirectory() as folder:
         for number, (kind, tip) in enumerate(cases):
             reach = 1e3 * np.linalg.norm(tip - hanging)
             scenario = base.override({"optimization.targets": [{"time": 2.0, "tip_position": tip.tolist()}]})
             try:
-                _, summary, dp_max, dp_rms, solved, played = play(scenario, Path(folder) / str(number))
+                _, summary, dp_max, dp_rms, solved, played, plant_path = play(scenario, Path(folder) / str(number))
             except NoSolutionError as error:
                 print(f"{kind:9s} {reach:8.1f} failed: {str(error)[:90]}", flush=True)
                 continue
             row = (1e3 * summary["from_prediction_m"], 1e3 * summary["path_m"],
-                   1e3 * summary["tip_speed_m_s"], 1e-3 * dp_max, 1e-3 * dp_rms)
+                   1e3 * summary["tip_speed_m_s"], 1e-3 * dp_max, 1e-3 * dp_rms, 1e3 * plant_path)
             rows.append(row)
             print(f"{kind:9s} {reach:8.1f} {solved:7.1f} {played:7.2f} " +
-                  " ".join(f"{v:{w}.3f}" for v, w in zip(row, (7, 7, 10, 10, 10))), flush=True)
+                  " ".join(f"{v:{w}.3f}" for v, w in zip(row, (7, 7, 10, 10, 10, 13))), flush=True)
     if not rows:
         return
     values = np.array(rows)
-    print(f"played {len(rows)}/{len(cases)} (the others did not converge); load "
+    print(f"played {len(rows)}/{len(cases)} (the others: no convergence); load "
           f"{os.getloadavg()[0]:.2f}")
-    for k, name in enumerate(("rest mm", "path mm", "tip speed mm/s", "dp max kPa", "dp rms kPa")):
+    for k, name in enumerate(("rest mm", "path mm", "tip speed mm/s", "dp max kPa", "dp rms kPa",
+                              "plant path mm")):
         print(f"  {name:15s} median {np.median(values[:, k]):.3g}, max {values[:, k].max():.3g}")
 
 

@@ -80,10 +80,10 @@ class ModelFollowingLoop:
         u = u_in + self.reference_offset
         decay = np.exp(-self.dt / self.time_constant)
         started = z[2 * n] != 0
-        p_now = ca.if_else(started, z[:n], x[self.layout.p])     # the model at this sample
-        held = ca.if_else(started, z[n:2 * n], u)                 # the set points held up to it
-        p_advanced = held + (p_now - held) * decay               # advance: the next sample's
-        p_next = u + (p_now - u) * decay                          # the model one sample on
+        p_now = ca.if_else(started, z[:n], x[self.layout.p])     # the model at z's sample
+        held = ca.if_else(started, z[n:2 * n], u)                 # the set points held there
+        p_advanced = held + (p_now - held) * decay               # update: one sample on, held
+        p_next = u + (p_now - u) * decay                          # output: the step u acts on
         wanted = self.inversion.law(x, p_now, (p_next - p_now) / self.dt)
         spool = np.exp(-self.dt / self.plant.valve.time_constant) if self.spool_inverse else 0.0
         command = (wanted - spool * x[self.layout.s]) / (1.0 - spool)

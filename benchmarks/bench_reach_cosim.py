@@ -30,7 +30,7 @@ from bench_optimize import playback_errors
 
 from pamarm.arm.workspace import spread_targets
 from pamarm.controllers.following import reference_pressures
-from pamarm.errors import NoSolutionError
+from pamarm.errors import PamarmError
 from pamarm.scenarios.optimal import optimize_scenario, reach_summary
 from pamarm.scenarios.plant import scenario_plant
 from pamarm.scenarios.runner import build_system, fmu_paths, master_for
@@ -96,7 +96,7 @@ def main():
             scenario = base.override({"optimization.targets": [{"time": 2.0, "tip_position": tip.tolist()}]})
             try:
                 _, summary, dp_max, dp_rms, solved, played, plant_path = play(scenario, Path(folder) / str(number))
-            except NoSolutionError as error:
+            except PamarmError as error:     # not converged, or refused by the target check
                 print(f"{kind:9s} {reach:8.1f} failed: {str(error)[:90]}", flush=True)
                 continue
             row = (1e3 * summary["from_prediction_m"], 1e3 * summary["path_m"],
@@ -107,7 +107,7 @@ def main():
     if not rows:
         return
     values = np.array(rows)
-    print(f"played {len(rows)}/{len(cases)} (the others: no convergence); load "
+    print(f"played {len(rows)}/{len(cases)} (the others: not converged or refused); load "
           f"{os.getloadavg()[0]:.2f}")
     for k, name in enumerate(("rest mm", "path mm", "tip speed mm/s", "dp max kPa", "dp rms kPa",
                               "plant path mm")):

@@ -15,7 +15,7 @@ from fmpy.validation import validate_fmu
 
 from pamarm.arm.build import ArmBuild
 from pamarm.arm.description import default_arm
-from pamarm.arm.dynamics import ArmModel
+from pamarm.arm.dynamics import SEED_PHYSICS, ArmModel
 from pamarm.components.arm import arm_component
 from pamarm.components.arm_parameters import tunable_parameters
 from pamarm.fmu import build_fmu
@@ -37,16 +37,17 @@ CHANGED = {  # the issue's case: damping, one section's length, the payload
     "section[2].rest_length": 0.26,
     "payload_mass": 0.05,
 }
-LAW_CHANGED = {  # a PAM's force law and a divider's mass
+LAW_CHANGED = {  # a PAM's force law, a divider's mass, an ossicle stack that pre-stretches
     "section[1].pam.braid_angle": math.radians(69.0),
     "section[1].pam.E3I": 800e3,
     "section[3].divider_mass": 0.03,
+    "section[2].ossicle_stack_gap": -0.002,
 }
 
 
 def _reference_model(values: dict) -> ArmModel:
     """The seed's arm built with `values` from its description and presets (not through the
-    FMU's parameter list): ArmBuild's defaults (lumped, buckling) otherwise."""
+    FMU's parameter list): ArmBuild's defaults (lumped, the seed's physics) otherwise."""
     arm = default_arm(3)
     sections = list(arm.sections)
     pams = [load_preset(s.pam_preset) for s in sections]
@@ -67,7 +68,7 @@ def _reference_model(values: dict) -> ArmModel:
         else:
             sections[i] = sections[i].replace(**{field: value})
     return ArmModel(arm.replace(sections=tuple(sections)), kinetic="lumped", damping=damping,
-                    buckling=True, pams=pams)
+                    pams=pams, **SEED_PHYSICS)
 
 
 def _reference_states(values: dict, t):
@@ -111,6 +112,8 @@ def test_parameters_are_declared_with_units_and_the_defaults(arm, version):
         "section[2].divider_mass": ("kg", section.divider_mass),
         "section[2].ossicle_stiffness": ("N.m/rad", section.ossicle_stiffness),
         "section[2].ossicle_limit_angle": ("rad", section.ossicle_limit_angle),
+        "section[2].ossicle_stack_stiffness": ("N/m", section.ossicle_stack_stiffness),
+        "section[2].ossicle_stack_gap": ("m", section.ossicle_stack_gap),
         "section[2].damping[3]": ("N.s/m", 50.0),
         "section[2].pam.braid_angle": ("rad", pam.braid_angle),
         "section[2].pam.outer_radius": ("m", pam.outer_radius),
@@ -175,6 +178,8 @@ def test_a_value_out_of_range_is_refused_naming_it(arm, version):
      "section[3].divider_centre_offset must not exceed section[3].divider_length"),
     ("section[1].pam.bladder_thickness", 0.005,
      "section[1].pam.bladder_thickness must be below section[1].pam.outer_radius"),
+    ("section[2].ossicle_stack_gap", 0.3,
+     "section[2].ossicle_stack_gap must be below section[2].rest_length"),
 ])
 def test_a_value_the_model_cannot_take_is_an_error_status(arm, version, name, value, text):
     fmu = OpenFmu(arm[version])
@@ -251,8 +256,8 @@ def test_every_parameter_reaches_the_equations(build):
                                    **{side: tuple(v) for side, v in terms.items()}))
     changed = ArmModel(model.description.replace(sections=tuple(
         s.replace(**changes) for s, changes in zip(model.description.sections, sections))),
-        kinetic=build.kinetic, damping=1.01 * build.damping, buckling=build.buckling,
-        pams=presets)
+        kinetic=build.kinetic, damping=1.01 * build.damping, pams=presets,
+        **{name: getattr(build, name) for name in SEED_PHYSICS})
     expected = np.array(changed.ode(x, gauge)).ravel()
     np.testing.assert_allclose(np.array(component.derivatives(x, u, scaled)).ravel(), expected,
                                rtol=1e-9, atol=1e-9 * np.max(np.abs(expected)))

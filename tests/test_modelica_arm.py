@@ -9,7 +9,7 @@ import pytest
 
 from pamarm.arm import kinematics
 from pamarm.arm.description import default_arm
-from pamarm.arm.dynamics import ArmModel
+from pamarm.arm.dynamics import SEED_PHYSICS, ArmModel
 from pamarm.modelica import generate, translate
 from pamarm.modelica.equivalence import Reference, compare
 
@@ -19,8 +19,8 @@ ACCELERATION_TOLERANCE = 1e-7
 
 
 def _ode_reference(n_sections):
-    """ArmModel(default_arm(n)).ode as a Reference with x = [q; qd], u = [P; payload]."""
-    arm = ArmModel(default_arm(n_sections))
+    """generate.mirrored_arm(n).ode as a Reference with x = [q; qd], u = [P; payload]."""
+    arm = generate.mirrored_arm(n_sections)
     n_q = arm.n_q
     x, u, p = ca.SX.sym("x", 2 * n_q), ca.SX.sym("u", n_q + 1), ca.SX(0, 1)
     derivatives = ca.Function("ode", [x, u, p], [arm.ode(x, u)])
@@ -66,7 +66,7 @@ def _random_inputs(n_q, samples, seed):
 @pytest.mark.parametrize("n_sections", [1, 3])
 def test_evaluated_dynamics_text_equals_casadi(n_sections):
     """The evaluator behind same_meaning reads the written equations as CasADi computes them."""
-    arm = ArmModel(default_arm(n_sections))
+    arm = generate.mirrored_arm(n_sections)
     terms = generate.arm_terms(arm)
     samples = 200
     inputs = _random_inputs(arm.n_q, samples, seed=5)
@@ -82,7 +82,7 @@ def test_evaluated_dynamics_text_equals_casadi(n_sections):
 
 def test_dynamics_in_another_operation_order_have_the_same_meaning():
     written = generate.dynamics_source(3)
-    arm = ArmModel(default_arm(3))
+    arm = generate.mirrored_arm(3)
     reordered = generate.dynamics_source(3, generate.arm_terms(arm, cse=False))
     assert len(reordered.splitlines()) > 1.5 * len(written.splitlines())
     assert generate.same_meaning(written, reordered)
@@ -140,7 +140,8 @@ def _stronger_gravity(description):
 @pytest.mark.parametrize("change", [_heavier_sections, _stronger_gravity])
 def test_dynamics_of_a_changed_arm_differ(change):
     written = generate.dynamics_source(3)
-    changed = generate.dynamics_source(3, generate.arm_terms(ArmModel(change(default_arm(3)))))
+    changed = generate.dynamics_source(
+        3, generate.arm_terms(ArmModel(change(default_arm(3)), **SEED_PHYSICS)))
     assert not generate.same_meaning(written, changed)
 
 
@@ -169,7 +170,7 @@ def test_generated_files_are_marked():
 
 def test_public_terms_equal_mass_matrix_and_coriolis():
     """mass_matrix_payload and bias (the generator's inputs) agree with M(q) and C(q, qd) qd."""
-    arm = ArmModel(default_arm(2))
+    arm = generate.mirrored_arm(2)
     rng = np.random.default_rng(3)
     payload = arm.description.payload_mass
     for _ in range(5):

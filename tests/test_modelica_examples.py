@@ -12,7 +12,7 @@ import casadi as ca
 import numpy as np
 
 from pamarm.arm.description import default_arm
-from pamarm.arm.dynamics import ArmModel
+from pamarm.arm.dynamics import SEED_PHYSICS, ArmModel
 from pamarm.modelica import generate, translate
 from pamarm.plant import ActuatedArm
 from pamarm.pam.actuator import actuator_force
@@ -62,7 +62,7 @@ def test_pam_isometric_example_matches_casadi_components():
 def test_section_bending_example_matches_arm_model():
     times = np.linspace(0.0, 0.2, 41)
     model, traj = _modelica_trajectory("PAMArm.Examples.SectionBending", times)
-    arm = ArmModel(default_arm(1))
+    arm = generate.mirrored_arm(1)
     u = np.array([3e5, 0.0, 0.0, 0.1])
     reference = _integrate(lambda x: arm.ode(x, u), np.zeros(6), times)
     order = [model.states.index(f"section.q{i}") for i in (1, 2, 3)] + \
@@ -75,7 +75,8 @@ def _actuated_arm(n_sections):
     """pamarm.plant.ActuatedArm of the arm-through-valves example, its commands and the
     Modelica names of its states x = [q; qd; p; spool]."""
     description = default_arm(n_sections).replace(payload_mass=generate.EXAMPLE_LOAD)
-    plant = ActuatedArm(ArmModel(description), supply_pressure=generate.EXAMPLE_SUPPLY)
+    plant = ActuatedArm(ArmModel(description, **SEED_PHYSICS),
+                        supply_pressure=generate.EXAMPLE_SUPPLY)
     n = plant.n
     commands = np.array([generate.example_command(k) for k in range(n)])
     names = ([f"arm.q{k + 1}" for k in range(n)] + [f"arm.qd{k + 1}" for k in range(n)]

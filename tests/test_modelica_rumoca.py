@@ -28,7 +28,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from pamarm.arm.description import default_arm
-from pamarm.arm.dynamics import ArmModel
+from pamarm.arm.dynamics import SEED_PHYSICS, ArmModel
 from pamarm.components.arm import MAX_PRESSURE
 from pamarm.components.pam_actuator import pam_actuator
 from pamarm.components.pneumatics import (chamber_component, compressor_supply_component,
@@ -231,7 +231,7 @@ def test_section_bending_in_rumoca_equals_arm_model_and_arm_section_fmu():
     assert rumoca_runner.experiment(name) == (0.0, 0.2)
     run = rumoca_runner.simulate(name, dt=0.005)
     times = np.linspace(0.0, 0.2, 41)
-    arm = ArmModel(default_arm(1))
+    arm = generate.mirrored_arm(1)
     u = np.array([3e5, 0.0, 0.0, 0.1])
     names = [f"section.q{i}" for i in (1, 2, 3)] + [f"section.qd{i}" for i in (1, 2, 3)]
     assert all(run[n][0] == 0.0 for n in names)
@@ -295,7 +295,8 @@ def _valves_example(n_sections: int):
     steps = int(round(generate.EXAMPLE_STOP_TIME / dt))
     times = dt * np.arange(steps + 1)
     description = default_arm(n_sections).replace(payload_mass=generate.EXAMPLE_LOAD)
-    plant = ActuatedArm(ArmModel(description), supply_pressure=generate.EXAMPLE_SUPPLY)
+    plant = ActuatedArm(ArmModel(description, **SEED_PHYSICS),
+                        supply_pressure=generate.EXAMPLE_SUPPLY)
     n = plant.n
     names = ([f"arm.q{k + 1}" for k in range(n)] + [f"arm.qd{k + 1}" for k in range(n)]
              + [f"chamber{k + 1}.pressure" for k in range(n)]
@@ -455,10 +456,10 @@ def test_component_in_rumoca_equals_casadi_component_and_fmu(model):
 
 def _arm_component_run(n_sections, stop):
     """rumoca run of Components.{Section,ThreeSection}Arm driven by BINDINGS and the
-    reference: ArmModel(default_arm(n)).ode with u = [P1..Pn (gauge); payload]."""
+    reference: generate.mirrored_arm(n).ode with u = [P1..Pn (gauge); payload]."""
     model = f"{generate.VARIANTS[n_sections]}Arm"
     name = f"PAMArm.Components.{model}"
-    arm = ArmModel(default_arm(n_sections))
+    arm = generate.mirrored_arm(n_sections)
     n = arm.n_q
     times = np.linspace(0.0, stop, 101)
     run = rumoca_runner.simulate(name, stop, dt=stop / 100, bindings=BINDINGS[model])
@@ -521,7 +522,7 @@ def test_a_different_model_is_detected():
                                 BINDINGS["ProportionalValve"], run.times, [0.0])
     assert _error(run["valve.spool"], x[:, 0]) > 100 * TRAJECTORY_TOLERANCE
     run = rumoca_runner.simulate("PAMArm.Examples.SectionBending", dt=0.005)
-    arm = ArmModel(default_arm(1), damping=0.1)
+    arm = ArmModel(default_arm(1), damping=0.1, **SEED_PHYSICS)
     states = _cvodes(lambda x: arm.ode(x, np.array([3e5, 0.0, 0.0, 0.1])), np.zeros(6),
                      run.times)
     assert _error(run["section.qd1"], states[:, 3]) > 100 * TRAJECTORY_TOLERANCE

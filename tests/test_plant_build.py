@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from pamarm.arm.build import ArmBuild
+from pamarm.arm.dynamics import SEED_PHYSICS, ArmModel
 from pamarm.components.base import create_component
 from pamarm.errors import InputError
 from pamarm.fmu import build_fmu
@@ -25,6 +26,10 @@ def test_arm_build_validates_and_names_the_key():
         ArmBuild.from_keywords({"nosuch": 3}, "components.arm.build")
     with pytest.raises(InputError, match="n_sections"):
         ArmBuild(n_sections=0)
+    with pytest.raises(InputError, match=r"build\.slack='yes': expected true or false"):
+        ArmBuild.from_keywords({"slack": "yes"})
+    with pytest.raises(InputError, match=r"build\.contact=1: expected true or false"):
+        ArmBuild.from_keywords({"contact": 1})
     assert ArmBuild.from_keywords(BUILD.keywords()) == BUILD
 
 
@@ -71,3 +76,47 @@ def test_the_arm_fmu_has_the_equations_of_the_optimizers_plant():
             assert np.max(np.abs(residual)) < 1e-10 * max(1.0, np.max(np.abs(forces)))
     finally:
         instance.free()
+
+
+def test_the_build_carries_the_seed_physics_by_default():
+    """ArmBuild's defaults are SEED_PHYSICS: the arm FMU's idle PAM pulls nothing when it is
+    shorter than its free length (a slack braid: 0 N; the extrapolated law pushes), and a
+    section shortened past its ossicle stack is pushed back by the stack."""
+    build = ArmBuild()
+    assert build.physics() == SEED_PHYSICS
+    pushing = ArmBuild(slack=False, contact=False)
+    n = build.model().n_q
+    q = np.full(n, -0.01)    # every PAM 10 mm shorter than its rest length: the stack engaged
+    gauge = np.zeros(n)
+    slack = np.array(build.model().pam_forces(q, gauge)).ravel()
+    pushed = np.array(pushing.model().pam_forces(q, gauge)).ravel()
+    assert np.all(np.abs(slack) < 1e-9) and np.all(pushed < -1.0)
+    stack = np.array(build.model().gravity(q, 0.0) - pushing.model().gravity(q, 0.0)).ravel()
+    assert np.all(stack < -1.0)   # dV/dq of the stack: it lengthens the shortened PAMs
+    instance = OpenFmu(build_fmu("arm", 2), interface="CoSimulation")
+    try:
+        instance.initialize(start_values={**{f"q[{k + 1}]": q[k] for k in range(n)},
+                                          **{f"p[{k + 1}]": P_ATM for k in range(n)}})
+        tension = instance.get(*[f"F[{k + 1}]" for k in range(n)])
+    finally:
+        instance.free()
+    np.testing.assert_allclose(tension, slack, rtol=0, atol=1e-9)
+
+
+def test_without_slack_and_contact_the_build_is_the_pushing_pam_model():
+    """slack = false, contact = false builds the model ArmBuild built before the seed's
+    physics were its defaults (buckling tubes only), to 1e-12 at random states."""
+    rng = np.random.default_rng(16)
+    for build in (ArmBuild(slack=False, contact=False, damping=20.0),
+                  ArmBuild(n_sections=2, ossicles=False, slack=False, contact=False)):
+        model = build.model()
+        before = ArmModel(build.description(), kinetic=build.kinetic, damping=build.damping,
+                          buckling=True)
+        assert not before.slack and not before.contact
+        n = model.n_q
+        for _ in range(10):
+            x = np.concatenate([rng.uniform(-0.02, 0.01, n), rng.uniform(-0.2, 0.2, n)])
+            u = np.concatenate([rng.uniform(0.0, 6e5, n), [rng.uniform(0.0, 0.3)]])
+            expected = np.array(before.ode(x, u)).ravel()
+            np.testing.assert_allclose(np.array(model.ode(x, u)).ravel(), expected, rtol=1e-12,
+                                       atol=1e-12 * np.max(np.abs(expected)))

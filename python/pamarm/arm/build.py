@@ -2,9 +2,11 @@
 co-simulation's model-based blocks and the sweeps.
 
 An `ArmBuild` holds the keys of an arm component's `build` table (`n_sections`, `damping`,
-`kinetic`, `pam_model`, `ossicles`, `buckling`, `pam_preset`, `parameters`);
-`ArmBuild.model()` is the ArmModel every part uses, so that a plan solved on the CasADi
-plant and the FMU it is played on carry the same equations.
+`kinetic`, `pam_model`, `ossicles`, `buckling`, `slack`, `contact`, `pam_preset`,
+`parameters`); `ArmBuild.model()` is the ArmModel every part uses, so that a plan solved on
+the CasADi plant and the FMU it is played on carry the same equations. Its defaults are
+the seed's physics (pamarm.arm.dynamics.SEED_PHYSICS): braids that cannot push, the
+ossicle stack's axial contact, buckling tubes in sections without ossicles.
 """
 
 from dataclasses import asdict, dataclass, fields
@@ -12,7 +14,7 @@ from dataclasses import asdict, dataclass, fields
 from ..errors import InputError, require_nonnegative
 from ..units import to_si
 from .description import ArmDescription, default_arm, with_ossicles
-from .dynamics import DEFAULT_DAMPING, KINETIC_MODELS, ArmModel
+from .dynamics import DEFAULT_DAMPING, KINETIC_MODELS, SEED_PHYSICS, ArmModel
 from .parameters import with_values
 
 
@@ -25,7 +27,10 @@ class ArmBuild:
     PAM of every section (None: the description's; a shipped or a saved preset,
     pamarm.pam.presets.load_preset); ossicles=False
     removes the ossicle structure (Seed Sec. 5.4); buckling: PAMs of sections without
-    ossicles buckle instead of pushing (pamarm.arm.buckling, Seed Sec. 5.2); parameters:
+    ossicles buckle instead of pushing (pamarm.arm.buckling, Seed Sec. 5.2); slack: the
+    PAM braids cannot push (pamarm.pam.actuator.actuator_force; False: the seed's law
+    extrapolated past free contraction); contact: the ossicle stack's axial contact
+    (pamarm.arm.ossicles: idle PAMs cannot shorten a section past the stack); parameters:
     values of the arm's physical numbers by name (pamarm.arm.parameters: `{"section[2].
     rest_length": "26cm", "section[1].damping[3]": 80}`, SI or with units), the start values
     of the arm FMU's parameters and the numbers of every model built from this build.
@@ -36,7 +41,9 @@ class ArmBuild:
     kinetic: str = "lumped"
     pam_model: str | None = None
     ossicles: bool = True
-    buckling: bool = True
+    buckling: bool = SEED_PHYSICS["buckling"]
+    slack: bool = SEED_PHYSICS["slack"]
+    contact: bool = SEED_PHYSICS["contact"]
     pam_preset: str | None = None
     parameters: tuple = ()
 
@@ -53,7 +60,7 @@ class ArmBuild:
         if self.pam_preset is not None and (not isinstance(self.pam_preset, str)
                                             or not self.pam_preset):
             raise InputError("pam_preset", self.pam_preset, "a PAM preset name")
-        for name in ("ossicles", "buckling"):
+        for name in ("ossicles", "buckling", "slack", "contact"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(name, getattr(self, name), "true or false")
         named = self.parameters
@@ -104,11 +111,16 @@ class ArmBuild:
         CasADi symbols among the values (the arm FMU's tunable parameters,
         pamarm.components.arm_parameters), inputs of every Function of the model."""
         model = ArmModel(self.description(), kinetic=self.kinetic, damping=self.damping,
-                         buckling=self.buckling)
+                         **self.physics())
         named = {**dict(self.parameters), **(values or {})}
         if not named:
             return model
         description, pams, damping = with_values(model.description, model.pams,
                                                  list(model.damping), named)
-        return ArmModel(description, kinetic=self.kinetic, damping=damping,
-                        buckling=self.buckling, pams=pams, parameters=symbols)
+        return ArmModel(description, kinetic=self.kinetic, damping=damping, pams=pams,
+                        parameters=symbols, **self.physics())
+
+    def physics(self) -> dict:
+        """The ArmModel options of this build: {"slack", "contact", "buckling"} (the keys of
+        pamarm.arm.dynamics.SEED_PHYSICS)."""
+        return {name: getattr(self, name) for name in SEED_PHYSICS}

@@ -40,8 +40,9 @@ the ~100 Hz axial modes are overdamped, so an optimized reach played back arrive
 (docs/optimize.md); ArmModel itself defaults to the undamped Lagrangian."""
 
 SEED_PHYSICS = {"slack": True, "contact": True, "buckling": True}
-"""ArmModel options of the arm of the seed's experiments: slack PAMs, the ossicle stack's
-contact, buckling tubes in sections without ossicles (docs/arm_statics.md)."""
+"""ArmModel options of the seed's arm: slack PAMs, the ossicle stack's contact, buckling
+tubes in sections without ossicles (docs/arm_statics.md); the defaults of ArmBuild, hence
+of the arm FMU, the optimizer's and the MPC's plant, and the experiments' model."""
 
 KINETIC_MODELS = ("lumped", "quadrature")
 """How a bending section's kinetic energy is taken: at its centre of gravity (seed) or
@@ -77,10 +78,10 @@ class ArmModel:
     contact: the ossicle stack's axial contact in sections with ossicles (pamarm.arm.ossicles).
     buckling: the PAMs of sections without ossicles are slack and carry compression as
     buckling latex tubes (pamarm.arm.buckling; the seed's reason for the ossicles, Sec. 5.2).
-    With slack, contact and buckling off (the defaults, and the arm FMU's, the OCP's and
-    the MPC's plant for now) the model is the seed's constant-curvature model with PAMs
-    that push as the law extrapolates; SEED_PHYSICS turns all three on (the experiments of
-    Ch. 5-6, the arm CLI and report; docs/arm_statics.md).
+    With slack, contact and buckling off (ArmModel's defaults) the model is the seed's
+    constant-curvature model with PAMs that push as the law extrapolates; SEED_PHYSICS turns
+    all three on: the experiments of Ch. 5-6, the arm CLI and report, and ArmBuild's
+    defaults (the arm FMU, the OCP's and the MPC's plant; docs/arm_statics.md).
 
     Functions (SX, attributes): mass_matrix(q), coriolis(q, qd), kinetic_energy(q, qd)
     (payload inertia at description.payload_mass), mass_matrix_payload(q, payload),

@@ -23,7 +23,8 @@ _NAME = re.compile(r"^section\[(\d+)\]\.(?:damping\[(\d+)\]|pam\.(\w+)|(\w+))$")
 
 _SECTION_FIELDS = ("rest_length", "radius", "mass", "divider_mass", "divider_length",
                    "divider_centre_offset", "divider_radius", "ossicle_limit_angle",
-                   "ossicle_stiffness", "ossicle_transition", "pam_confinement")
+                   "ossicle_stiffness", "ossicle_transition", "ossicle_stack_stiffness",
+                   "ossicle_stack_transition", "ossicle_stack_gap", "pam_confinement")
 """Numeric fields of SectionDescription a value may replace (the structure - PAM angles,
 ossicles, preset - is no parameter)."""
 

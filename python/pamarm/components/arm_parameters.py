@@ -60,6 +60,16 @@ _OSSICLE_FIELDS = (
     ("ossicle_transition", "rad", "deg", "width of the ossicles' engagement", True),
 )
 
+_STACK_FIELDS = (
+    ("ossicle_stack_stiffness", "N/m", None, "axial stiffness of the ossicle stack once "
+                                            "engaged", False),
+    ("ossicle_stack_transition", "m", "mm", "width of the ossicle stack's engagement", True),
+    ("ossicle_stack_gap", "m", "mm", "rest length minus ossicle stack length (< 0: the stack "
+                                     "pre-stretches the PAMs)", None),
+)
+"""Of sections with ossicles in a build with contact (pamarm.arm.ossicles); the seed gives
+no number for them (docs/arm_statics.md)."""
+
 _UNBRACED_FIELDS = (
     ("pam_confinement", "1", None, "buckling load of the unbraced PAMs' tubes inside their "
                                    "braids, in Euler loads of the free tube", True),
@@ -107,13 +117,15 @@ def tunable_parameters(build: ArmBuild) -> list:
     tunables = []
     for i, section in enumerate(model.description.sections):
         prefix = f"section[{i + 1}]"
-        fields = _SECTION_FIELDS + (_OSSICLE_FIELDS if section.ossicles else
-                                    _UNBRACED_FIELDS if build.buckling else ())
+        fields = _SECTION_FIELDS + (
+            _OSSICLE_FIELDS + (_STACK_FIELDS if build.contact else ()) if section.ossicles
+            else _UNBRACED_FIELDS if build.buckling else ())
         for field, unit, display, text, open_min in fields:
+            bounds = {} if open_min is None else {"min": 0.0}   # None: a signed length
             tunables.append(Tunable(
                 Variable(f"{prefix}.{field}", unit, f"{text} of section {i + 1}",
-                         getattr(section, field), min=0.0, display_unit=display),
-                open_min=open_min))
+                         getattr(section, field), display_unit=display, **bounds),
+                open_min=bool(open_min)))
         for j in range(PAMS_PER_SECTION):
             k = PAMS_PER_SECTION * i + j
             tunables.append(Tunable(
@@ -150,7 +162,8 @@ def symbolic_arm(build: ArmBuild, tunables: list, symbols) -> ArmModel:
 def range_checks(tunables: list, symbols, x, u, p) -> list:
     """(message, Function (x, u, p) -> margin >= 0) for what the FMU's min/max cannot refuse:
     open bounds (a length of 0, a braid angle of 90 deg), a bladder as thick as the PAM's
-    radius and a divider centre beyond the divider."""
+    radius, a divider centre beyond the divider and an ossicle stack gap as long as the
+    section."""
     by_name = {t.variable.name: symbols[n] for n, t in enumerate(tunables)}
     checks = []
     for n, tunable in enumerate(tunables):
@@ -171,5 +184,9 @@ def range_checks(tunables: list, symbols, x, u, p) -> list:
             length = name.replace("divider_centre_offset", "divider_length")
             checks.append((f"parameter {name} must not exceed {length}",
                            by_name[length] - by_name[name]))
+        if name.endswith(".ossicle_stack_gap"):
+            length = name.replace("ossicle_stack_gap", "rest_length")
+            checks.append((f"parameter {name} must be below {length}",
+                           ca.if_else(by_name[name] < by_name[length], 1.0, -1.0)))
     return [(message, ca.Function(f"arm_parameter_check_{k}", [x, u, p], [margin]))
             for k, (message, margin) in enumerate(checks)]

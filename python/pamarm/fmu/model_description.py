@@ -24,7 +24,7 @@ BASE_UNITS = {
     "J": {"kg": 1, "m": 2, "s": -2}, "W": {"kg": 1, "m": 2, "s": -3},
     "J/(kg.K)": {"m": 2, "s": -2, "K": -1}, "m3/(s.Pa)": {"kg": -1, "m": 4, "s": 1},
     "kg/m3": {"kg": 1, "m": -3}, "s.m4/kg": {"kg": -1, "m": 4, "s": 1},
-    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1}, "N/m": {"kg": 1, "s": -2},
 }
 """SI base-unit exponents of every unit a component may declare."""
 

@@ -44,7 +44,8 @@ def _small(plant, model):
 
 @pytest.mark.parametrize("model", ["inertial", "quasi_static"])
 def test_stage_jacobians_match_finite_differences(plant, pose, model):
-    prediction = Prediction(plant, MpcSettings(horizon=1, moves=1, model=model), compiled=False)
+    prediction = Prediction(plant, MpcSettings(horizon=1, moves=1, model=model, substeps=1),
+                            compiled=False)
     rng = np.random.default_rng(3)
     n = plant.n
     args = [pose.q + 1e-4 * rng.standard_normal(n), pose.q, 0.01 * rng.standard_normal(n),
@@ -75,7 +76,7 @@ def test_compiled_stages_equal_casadi(plant, pose, model):
     """The generated C called on numpy buffers (pamarm.native.NativeFunction, column-major)
     gives what CasADi's interpreter gives, for the default horizon the scenario uses."""
     settings = MpcSettings(model=model)
-    N, n = settings.horizon, plant.n
+    N, n = settings.stages, plant.n
     rng = np.random.default_rng(5)
     args = [pose.q[:, None] + 1e-4 * rng.standard_normal((n, N)), np.tile(pose.q[:, None], N),
             0.01 * rng.standard_normal((n, N)), PRESSURES[:, None] + 1e3 * rng.random((n, N)), 0.03]
@@ -90,7 +91,7 @@ def test_compiled_stages_equal_casadi(plant, pose, model):
 def _rollout(mpc, q0, v0, P0, payload, references, iterations=8):
     """The exact nonlinear prediction of mpc.u: Newton on every stage constraint (the
     condensing's offsets at zero moves are the Newton step of the stacked constraints)."""
-    mpc.q = np.tile(q0, (mpc.settings.horizon, 1))
+    mpc.q = np.tile(q0, (mpc.settings.stages, 1))
     for _ in range(iterations):
         condensed = mpc.condense(q0, v0, P0, payload, references)
         mpc.q = mpc.q + condensed.q_offsets
@@ -102,10 +103,10 @@ def _rollout(mpc, q0, v0, P0, payload, references, iterations=8):
 @pytest.mark.parametrize("model", ["inertial", "quasi_static"])
 def test_condensed_tip_sensitivities_match_finite_differences(plant, pose, model):
     mpc = _small(plant, model)
-    N, n = mpc.settings.horizon, plant.n
+    N, n = mpc.settings.stages, plant.n
     q0, v0 = pose.q, np.zeros(n)
     P0 = PRESSURES
-    references = mpc.target.positions(0.02 * np.arange(1, N + 1))
+    references = mpc.target.positions(mpc.settings.step * np.arange(1, N + 1))
     base = np.tile(PRESSURES + 20e3, (N, 1))
     mpc.u = base.copy()
     condensed = _rollout(mpc, q0, v0, P0, 0.03, references)
@@ -152,6 +153,18 @@ def test_box_qp_matches_qpoases_and_kkt():
     assert np.all(gradient[result.x <= lower] >= -1e-8) and np.all(gradient[result.x >= upper] <= 1e-8)
 
 
+def test_a_sample_holds_its_set_points_over_its_prediction_stages(plant, pose):
+    """substeps = 2: the horizon has two backward-Euler stages per sample; the set points
+    change only at sample boundaries, and the applied one is the first sample's."""
+    mpc = RtiMpc(plant, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0), MpcSettings(substeps=2))
+    x = np.concatenate([pose.q, np.zeros(plant.n), PRESSURES + P_ATM, np.zeros(plant.n)])
+    command = mpc.solve(0.0, x)
+    assert mpc.u.shape == (2 * mpc.settings.horizon, plant.n) and mpc.settings.step == 0.01
+    assert np.array_equal(mpc.u[0::2], mpc.u[1::2]) and np.array_equal(command, mpc.u[0])
+    assert np.any(mpc.u[0] != mpc.u[2])
+    assert np.all(mpc.block_starts % 2 == 0)
+
+
 def test_restored_state_repeats_a_sample(plant, pose):
     """save_state / restore_state (iterated coupling): a sample solved again from the saved
     state gives the same set points and records it once."""
@@ -188,6 +201,7 @@ def test_move_blocks_start_short_and_cover_the_horizon():
 @pytest.mark.parametrize("key, value, expected", [
     ("horizon", 0, "blocks.mpc.horizon"),
     ("moves", 40, "blocks.mpc.moves"),
+    ("substeps", 0, "blocks.mpc.substeps"),
     ("model", "koopman", "blocks.mpc.model"),
     ("qp_solver", "simplex", "blocks.mpc.qp_solver"),
     ("sample_time", "15.5ms", "blocks.mpc.sample_time"),
@@ -246,9 +260,9 @@ def _far_start(plant, step_limit):
 def test_the_trust_region_brings_a_far_start_onto_the_circle(plant):
     """525 mm from a reachable circle: with the default 50 kPa step limit the tip is on the
     circle within 1.2 s; without one (621 kPa) the first Gauss-Newton steps saturate the set
-    points and swing the arm further (measured: 88 mm against 48 mm after the first 0.2 s,
-    1.25 mm against 0.14 mm off at the end; at a 15-sample horizon the arm was driven past
-    its PAMs' range and the integration failed)."""
+    points and swing the arm further (measured on the seed's physics, two prediction stages
+    per sample: 26 mm against 8.8 mm after the first 0.2 s, 0.18 against 0.19 mm at the end;
+    with one stage per sample the limited run ends in a 3-16 mm limit cycle)."""
     errors = _far_start(plant, 50e3)
     assert errors[0] > 0.5 and max(errors[-10:]) < 1e-3
     unlimited = _far_start(plant, 621e3)

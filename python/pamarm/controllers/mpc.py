@@ -1,17 +1,24 @@
 """Nonlinear MPC of the tip by real-time iterations (Diehl et al. 2005): one Gauss-Newton
 SQP step per sample on the shifted previous solution, the QP condensed and solved dense.
 
-Prediction model, per sample dt over a horizon of N samples:
+Prediction model, per stage h = dt / substeps over a horizon of N samples (N substeps
+stages; the set points are held over each sample):
 - pressures: the set-point loop dp/dt = (u - p) / tau (ActuatedArm.setpoint_ode's pressure
   rows, what the co-simulation's `pressure_loop` block makes the chambers do), exactly
-  discretized with u held: P_{k+1} = a P_k + (1 - a) u_k, a = exp(-dt / tau);
+  discretized with u held: P_{k+1} = a P_k + (1 - a) u_k, a = exp(-h / tau);
 - arm, model="quasi_static": the static balance of the ArmModel at each predicted pressure,
   R = G(q_{k+1}, m) + F(q_{k+1}, P_{k+1}) = 0 (Seed Eqs. 5.21-5.22, 6.24 at rest);
-  model="inertial": the Euler-Lagrange residual of Seed Eq. 6.24 by one backward-Euler step,
-  v_{k+1} = (q_{k+1} - q_k) / dt, R = M a + C v + G + F + D v = 0 with a = (v_{k+1} - v_k) / dt.
-  Backward Euler is L-stable, so the 37 us inertia-damping modes are damped out in one
-  sample while the arm's lightly damped bending modes near 1.5 Hz stay in the prediction;
-- tip: ArmModel.tip_position(q_k), weighed against the target over the horizon.
+  model="inertial": the Euler-Lagrange residual of Seed Eq. 6.24 by one backward-Euler step
+  per stage, v_{k+1} = (q_{k+1} - q_k) / h, R = M a + C v + G + F + D v = 0 with
+  a = (v_{k+1} - v_k) / h. Backward Euler is L-stable, so the 37 us inertia-damping modes
+  are damped out in one stage while the arm's lightly damped bending modes near 1.5 Hz stay
+  in the prediction. Two stages per 20 ms sample: with the seed's physics the sections
+  rest on their ossicle stacks, whose axial mode relaxes in about 7 ms (stack stiffness
+  over PAM damping); one backward-Euler step of 20 ms mispredicts it (0.2 mm per PAM and
+  about 5 mm at the tip in one sample, measured), and the loop then settles into a 3-15 mm
+  limit cycle far from rest (tests/test_mpc.py's far start);
+- tip: ArmModel.tip_position(q_k), weighed against the target at every stage (the tip
+  and pressure weights divided by substeps, so that the cost is per time, not per stage).
 
 Each sample linearizes R at the shifted trajectory (q_k, P_k) and eliminates the stage
 variables exactly through the linearized constraint, dq_{k+1} = -R_q+^-1 (R + R_q dq_k +
@@ -65,6 +72,7 @@ def _blas() -> ThreadpoolController:
 class MpcSettings:
     """The MPC's tuning: sample dt (s), horizon (samples), set-point moves over the horizon
     (move blocking, move_blocks: the first moves one sample each, the later ones longer),
+    prediction stages per sample (substeps),
     pressure-loop time constant (s), prediction model, Bryson scales (tip m, pressure Pa,
     set-point change Pa per sample), set-point range (gauge Pa), the trust region of one
     SQP step (largest set-point change, Pa), payload-estimate filter time (s), QP solver,
@@ -84,6 +92,7 @@ class MpcSettings:
     estimate_time: float = 0.1
     qp_solver: str = "box"
     initial_iterations: int = 10
+    substeps: int = 2
 
     def __post_init__(self):
         require_positive("dt", self.dt)
@@ -105,12 +114,23 @@ class MpcSettings:
         if self.qp_solver not in QP_SOLVERS:
             raise InputError("qp_solver", self.qp_solver, f"one of {', '.join(QP_SOLVERS)}")
         require_integer("initial_iterations", self.initial_iterations, 1, 100)
+        require_integer("substeps", self.substeps, 1, 20)
+
+    @property
+    def step(self) -> float:
+        """The prediction's stage h = dt / substeps (s)."""
+        return self.dt / self.substeps
+
+    @property
+    def stages(self) -> int:
+        """Stages over the horizon, horizon * substeps."""
+        return self.horizon * self.substeps
 
 
 @dataclass
 class Condensed:
-    """One SQP step's linearized prediction over the horizon k = 1..N, affine in the moves
-    z: pressures P (N, n, gauge Pa) of the guess, stage residuals R (n, N) at the guess,
+    """One SQP step's linearized prediction over the horizon's stages k = 1..N, affine in the
+    moves z: pressures P (N, n, gauge Pa) of the guess, stage residuals R (n, N) at the guess,
     q_k = guess + q_offsets[k] + q_gains[k] z, tip_k - target_k = tip_errors[k] +
     tip_gains[k] z (m)."""
 
@@ -150,7 +170,7 @@ class Prediction:
 
     @cached_property
     def functions(self):
-        model, n, dt = self.plant.model, self.n, self.settings.dt
+        model, n, dt = self.plant.model, self.n, self.settings.step
         q_next, q, v, P = (ca.SX.sym(name, n) for name in ("q_next", "q", "v", "P"))
         m = ca.SX.sym("m")
         if self.settings.model == "quasi_static":
@@ -163,7 +183,7 @@ class Prediction:
                    ca.diag(ca.jacobian(R, P)), tip, ca.jacobian(tip, q_next)]
         stage = ca.Function(f"mpc_stage_{self.settings.model}", [q_next, q, v, P, m],
                             [ca.densify(o) for o in outputs], {"cse": True})
-        horizon = stage.map(self.settings.horizon)
+        horizon = stage.map(self.settings.stages)
         a = ca.SX.sym("a", n)
         r = model.residual(ca.vertcat(q, v), ca.vertcat(P, m), a)
         r0 = ca.substitute(r, m, 0.0)
@@ -201,21 +221,22 @@ class RtiMpc:
         self.n, self.layout = plant.n, plant.layout
         self.prediction = Prediction(plant, settings, compiled)
         self.prediction.functions            # generated and compiled now, not in the first sample
-        self.decay = float(np.exp(-settings.dt / settings.time_constant))
+        self.decay = float(np.exp(-settings.step / settings.time_constant))
         self._matrices()
         self.reset()
 
     def _matrices(self):
         """Fixed parts of the condensed QP: the move blocking u = E z, the pressures' gain
         dP/dz (the exact pressure loop, block lower triangular in u, times E), the set-point
-        differences in z and the Hessian of their weights and of the pressure weights."""
-        s, n, N = self.settings, self.n, self.settings.horizon
+        differences in z and the Hessian of their weights and of the pressure weights. A
+        block starts at a sample: the stages of a sample hold its set points."""
+        s, n, N = self.settings, self.n, self.settings.stages
         a = self.decay
         G = np.zeros((N * n, N * n))
         for k in range(N):
             for j in range(k + 1):
                 G[k * n:(k + 1) * n, j * n:(j + 1) * n] = a ** (k - j) * (1.0 - a) * np.eye(n)
-        starts = move_blocks(N, s.moves)
+        starts = [s.substeps * b for b in move_blocks(s.horizon, s.moves)]
         self.block_of = np.searchsorted(starts, np.arange(N), side="right") - 1
         E = np.zeros((N * n, s.moves * n))                  # u = E z: the held moves
         for k, b in enumerate(self.block_of):
@@ -225,8 +246,9 @@ class RtiMpc:
         self.pressure_gain = G @ E                          # dP_{k+1} / dz_b
         D = (np.eye(N * n) - np.eye(N * n, k=-n)) @ E       # u_k - u_{k-1}
         self.difference = D
-        self.fixed_hessian = (PRESSURE_UNIT / s.pressure_scale) ** 2 * self.pressure_gain.T \
-            @ self.pressure_gain + (PRESSURE_UNIT / s.rate_scale) ** 2 * D.T @ D
+        self.fixed_hessian = (PRESSURE_UNIT / s.pressure_scale) ** 2 / s.substeps \
+            * self.pressure_gain.T @ self.pressure_gain \
+            + (PRESSURE_UNIT / s.rate_scale) ** 2 * D.T @ D
 
     def reset(self):
         self.u = None          # (N, n) gauge set points of the current solution
@@ -275,12 +297,12 @@ class RtiMpc:
         return command
 
     def _solve(self, time: float, x) -> np.ndarray:
-        s, N = self.settings, self.settings.horizon
+        s, N = self.settings, self.settings.stages
         x = _vector("measurement", x, self.layout.size)
         q0, v0 = x[self.layout.q], x[self.layout.qd]
         P0 = x[self.layout.p] - P_ATM
         payload = self.estimate_payload(q0, v0, P0)
-        references = self.target.positions(time + s.dt * np.arange(1, N + 1))
+        references = self.target.positions(time + s.step * np.arange(1, N + 1))
         first = self.u is None
         if first:
             self.u = np.tile(np.clip(P0, s.pressure_min, s.pressure_max), (N, 1))
@@ -305,10 +327,10 @@ class RtiMpc:
         """The QP of one SQP step at the current guess (self.u, self.q): the stage
         constraints linearized and eliminated (module docstring), the tip over the horizon
         affine in the moves z (set-point changes in PRESSURE_UNIT)."""
-        s, n, N = self.settings, self.n, self.settings.horizon
+        s, n, N = self.settings, self.n, self.settings.stages
         P = self._pressures(P0, self.u)
         q_prev = np.vstack([q0, self.q[:-1]])
-        v_prev = np.vstack([v0, np.diff(np.vstack([q0, self.q]), axis=0)[:-1] / s.dt])
+        v_prev = np.vstack([v0, np.diff(np.vstack([q0, self.q]), axis=0)[:-1] / s.step])
         R, R_next, R_q, R_v, R_P, tip, J_tip = self.prediction.stages(
             self.q.T, q_prev.T, v_prev.T, P.T, payload)
         G = (self.pressure_gain * PRESSURE_UNIT).reshape(N, n, -1)     # dP_k / dz
@@ -327,7 +349,7 @@ class RtiMpc:
             if coupled:
                 c_next = c_next - past_q[k] @ c_q - past_v[k] @ c_v
                 S_next = S_next - past_q[k] @ S_q - past_v[k] @ S_v
-                c_v, S_v = (c_next - c_q) / s.dt, (S_next - S_q) / s.dt
+                c_v, S_v = (c_next - c_q) / s.step, (S_next - S_q) / s.step
             c_q, S_q = c_next, S_next
             offsets[k], sensitivities[k] = c_q, S_q
         J = J_tip.reshape(3, N, n).transpose(1, 0, 2)
@@ -337,13 +359,14 @@ class RtiMpc:
                          tip_errors=tip_offsets, tip_gains=tip_gains)
 
     def _sqp_step(self, q0, v0, P0, payload, references):
-        s, n, N = self.settings, self.n, self.settings.horizon
+        s, n, N = self.settings, self.n, self.settings.stages
         condensed = self.condense(q0, v0, P0, payload, references)
-        e = condensed.tip_errors.ravel() / s.tip_scale
-        T = condensed.tip_gains.reshape(3 * N, -1) / s.tip_scale
+        per_stage = 1.0 / np.sqrt(s.substeps)               # a weight per time, not per stage
+        e = condensed.tip_errors.ravel() * (per_stage / s.tip_scale)
+        T = condensed.tip_gains.reshape(3 * N, -1) * (per_stage / s.tip_scale)
         u = self.u.ravel() / PRESSURE_UNIT
         changes = np.diff(np.vstack([self.applied, self.u]), axis=0).ravel() / PRESSURE_UNIT
-        w_p = (PRESSURE_UNIT / s.pressure_scale) ** 2
+        w_p = (PRESSURE_UNIT / s.pressure_scale) ** 2 / s.substeps
         w_r = (PRESSURE_UNIT / s.rate_scale) ** 2
         H = T.T @ T + self.fixed_hessian
         g = T.T @ e + w_p * self.pressure_gain.T @ (condensed.pressures.ravel() / PRESSURE_UNIT) \
@@ -358,13 +381,15 @@ class RtiMpc:
         self.q = self.q + condensed.q_offsets + condensed.q_gains @ dz
 
     def advance(self):
-        """Shift the solution one sample (the warm start of the next sample's SQP step)."""
+        """Shift the solution one sample, substeps stages (the warm start of the next
+        sample's SQP step)."""
         if self.u is None:
             return
         self.applied = self.u[0].copy()
-        shifted = np.vstack([self.u[1:], self.u[-1:]])
+        k = self.settings.substeps
+        shifted = np.vstack([self.u[k:], np.repeat(self.u[-1:], k, axis=0)])
         self.u = shifted[self.block_starts][self.block_of]  # held over each block again
-        self.q = np.vstack([self.q[1:], self.q[-1:]])
+        self.q = np.vstack([self.q[k:], np.repeat(self.q[-1:], k, axis=0)])
 
     def save_state(self):
         return (None if self.u is None else (self.u.copy(), self.q.copy(), self.applied.copy()),

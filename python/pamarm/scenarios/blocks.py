@@ -154,10 +154,10 @@ def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: 
                 "pressure_max": value("pressure_max", "Pa", "621kPa"),
                 "step_limit": value("step_limit", "Pa", "50kPa"),
                 "estimate_time": value("estimate_time", "s", "100ms")}
-    for key in ("horizon", "moves", "initial_iterations", "model", "qp_solver"):
+    for key in ("horizon", "moves", "initial_iterations", "substeps", "model", "qp_solver"):
         if key in options:
             keywords[key] = options[key]
-    for key in ("horizon", "moves", "initial_iterations"):
+    for key in ("horizon", "moves", "initial_iterations", "substeps"):
         if key in keywords:
             require_integer(field(key), keywords[key], 1)
     try:

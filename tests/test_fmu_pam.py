@@ -9,6 +9,8 @@ from fmpy.validation import validate_fmu
 from pamarm.components import create_component
 from pamarm.fmu import build_fmu
 from pamarm.fmu.check import OpenFmu
+from pamarm.pam import actuator
+from pamarm.pam.actuator import actuator_volume
 from pamarm.pam.models import force
 from pamarm.pam.geometry import internal_volume
 from pamarm.pam.metrics import free_length
@@ -50,7 +52,7 @@ def test_other_force_laws_match_the_component(model):
                                                   400e3, model), rel=1e-9)
 
 
-@pytest.mark.parametrize("bad", ["nan", "negative_pressure", "braid_limit", "past_stop",
+@pytest.mark.parametrize("bad", ["nan", "negative_pressure", "zero_length", "past_stop",
                                  "out_of_order"])
 def test_bad_inputs_give_an_error_status_and_a_message(gaylord_fmu, bad):
     version, path = gaylord_fmu
@@ -70,11 +72,11 @@ def test_bad_inputs_give_an_error_status_and_a_message(gaylord_fmu, bad):
                 with pytest.raises(FMICallException):
                     instance.set("p", -1.0)
                 expected = "below its minimum"
-            elif bad == "braid_limit":
-                instance.set("L", 0.3)  # the braid length is L0/sin(67 deg) = 0.293 m
+            elif bad == "zero_length":
+                instance.set("L", 0.0)   # within the variable's range [0, inf], not a length
                 with pytest.raises(FMICallException):
                     instance.fmu.doStep(0.0, 0.01)
-                expected = "braid limit"
+                expected = "PAM length must be > 0"
             else:
                 instance.fmu.doStep(0.0, 0.05)
                 with pytest.raises(FMICallException):
@@ -83,6 +85,24 @@ def test_bad_inputs_give_an_error_status_and_a_message(gaylord_fmu, bad):
         assert any(status == 3 and expected in message for status, message in instance.messages)
     finally:
         instance.free()
+
+
+def test_past_the_braid_length_the_pam_fmu_gives_finite_outputs(gaylord_fmu):
+    """Past the braid length B = L0/sin(theta0) = 0.293 m (where Seed Eq. 3.10's radius is
+    imaginary) the FMU steps: the stop's tension, a positive gas volume below the one at the
+    law's range end (pamarm.pam.actuator.actuator_volume), as the component computes them."""
+    version, path = gaylord_fmu
+    component = create_component("pam_actuator", model="gaylord")
+    _, _, p0 = component.start_vectors()
+    preset = load_preset("small_contractile_1cm")
+    for L in (0.3, 0.4):
+        result = simulate_fmu(str(path), fmi_type="CoSimulation", stop_time=0.02,
+                              start_values={"L": L, "p": P_ATM + 300e3})
+        expected = np.array(component.outputs_fn([], [L, P_ATM + 300e3], p0)).ravel()
+        assert result["F"][-1] == pytest.approx(expected[0], rel=1e-12) and expected[0] > 0.0
+        assert result["V"][-1] == pytest.approx(expected[1], rel=1e-12)
+        assert 0.0 < result["V"][-1] < actuator_volume(preset, actuator.law_range(preset)[2])
+        assert np.isfinite(result["theta"][-1])
 
 
 @pytest.mark.parametrize("model", MODELS)

@@ -14,8 +14,8 @@ from pamarm.components.pneumatics import (chamber_component, compressor_supply_c
                                           regulated_supply_component)
 from pamarm.modelica import translate
 from pamarm.modelica.equivalence import Reference, compare, pam_modifiers
-from pamarm.pam.actuator import actuator_force
-from pamarm.pam.geometry import internal_volume
+from pamarm.pam.actuator import actuator_force, actuator_volume
+from pamarm.pam.geometry import braid_length
 from pamarm.pam.parameters import PamParameters
 from pamarm.pam.presets import load_preset
 from pamarm.pneumatics.chamber import ChamberParameters
@@ -42,10 +42,15 @@ def test_valve_equals_casadi_component_in_all_flow_regimes():
     assert report.names["C"] == "valve.C" and report.names["spool"] == "valve.spool"
 
 
-@pytest.mark.parametrize("preset", ["small_contractile_1cm", "large_extensile_2p5cm"])
-def test_chamber_equals_casadi_component(preset):
+@pytest.mark.parametrize("preset, where", [("small_contractile_1cm", "inside"),
+                                           ("large_extensile_2p5cm", "inside"),
+                                           ("small_contractile_1cm", "everywhere")])
+def test_chamber_equals_casadi_component(preset, where):
+    """Inside the law's range, and from 0.05 L0 to past the braid length B (the volume's
+    continuation, pamarm.pam.actuator.actuator_volume)."""
     pam = load_preset(preset)
-    lengths = (0.9 * pam.rest_length, 1.02 * pam.rest_length)
+    lengths = (0.9 * pam.rest_length, 1.02 * pam.rest_length) if where == "inside" \
+        else (0.05 * pam.rest_length, 1.3 * braid_length(pam))
     ranges = {"pressure": (1e5, 7e5), "gained_mass": (0.0, 1e-3), "m_flow": (-1e-3, 1e-3),
               "L": lengths, "L_dot": (-0.1, 0.1), "n": (1.0, 1.4), "V_tubing": (0.0, 1e-6),
               "V_dead": (0.0, 1e-6), "T": (270.0, 320.0)}
@@ -87,7 +92,7 @@ def _pam_reference(model, thickness_term=False):
         thickness_term=thickness_term, c10=sym["c10"], c01=sym["c01"])
     u = ca.SX.sym("u", 2)
     L, p_abs = u[0], u[1]
-    y = ca.vertcat(actuator_force(pam, L, p_abs - P_ATM, model), internal_volume(pam, L))
+    y = ca.vertcat(actuator_force(pam, L, p_abs - P_ATM, model), actuator_volume(pam, L))
     x = ca.SX(0, 1)
     start = {n: v for n, v in pam_modifiers(PAM).items() if n in names}
     start.update(L=0.95 * PAM.rest_length, p=P_ATM + 3e5)
@@ -98,7 +103,8 @@ def _pam_reference(model, thickness_term=False):
                       "L": start["L"], "p": start["p"]})
 
 
-PAM_RANGES = {"L": (0.85 * 0.27, 1.0 * 0.27), "p": (P_ATM, P_ATM + 6.2e5),
+PAM_RANGES = {"L": (0.02, 0.35),   # past both bore limits and the braid length (0.293 m)
+               "p": (P_ATM, P_ATM + 6.2e5),
               "pam.L0": (0.265, 0.275), "pam.R0": (0.0048, 0.0052),
               "pam.t0": (0.0006, 0.001), "pam.theta0": (1.12, 1.2),
               "pam.P_DB": (0.0, 8e4), "pam.c10": (1e5, 3e5), "pam.c01": (5e4, 2e5),

@@ -8,7 +8,8 @@ import pytest
 from pamarm.numeric import smooth_hinge, smooth_ramp
 from pamarm.pam import MODELS, force
 from pamarm.pam import actuator
-from pamarm.pam.geometry import bore_limits, braid_length, bladder_volume, braid_turns, length_limits
+from pamarm.pam.geometry import (bore_limits, braid_length, bladder_volume, braid_turns,
+                                  internal_volume, length_limits)
 from pamarm.pam.metrics import free_length
 from pamarm.pam.presets import load_preset, preset_names
 
@@ -141,3 +142,55 @@ def test_ramps():
         assert np.all(np.diff(y) >= 0.0)
     slope = np.diff(smooth_hinge(x, 1.0)) / np.diff(x)
     assert np.all(slope <= 1.0 + 1e-12)
+
+
+def _volume_derivatives(p):
+    """CasADi Function L -> (V, dV/dL, d2V/dL2) of actuator_volume (AD)."""
+    L = ca.SX.sym("L")
+    V = actuator.actuator_volume(p, L)
+    dV = ca.jacobian(V, L)
+    return ca.Function("dv", [L], [V, dV, ca.jacobian(dV, L)])
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_gas_volume_is_the_seed_s_inside_and_positive_and_falling_outside(name):
+    """actuator_volume equals Seed Eq. 3.10 (geometry.internal_volume) bit for bit on the
+    law's range, and from -0.5 L0 to past the braid length B (where Eq. 3.10's radius is
+    NaN) it is finite, positive and falls away from the range on both sides."""
+    p = load_preset(name)
+    a, w_a, b, w_b = actuator.law_range(p)
+    B = braid_length(p)
+    L = np.linspace(-0.5 * p.rest_length, max(3.0 * p.rest_length, 1.5 * B), 20001)
+    with np.errstate(invalid="ignore"):
+        assert np.all(np.isnan(internal_volume(p, L[L > B])))
+    V = actuator.actuator_volume(p, L)
+    assert np.all(np.isfinite(V)) and np.all(V > 0.0)
+    inside = (L >= a + w_a) & (L <= b)
+    assert np.array_equal(V[inside], internal_volume(p, L[inside]))
+    assert np.all(np.diff(V[L <= a + w_a]) > 0.0) and np.all(np.diff(V[L >= b]) < 0.0)
+
+
+def test_gas_volume_slope_and_curvature_against_finite_differences():
+    """The AD slope and curvature of actuator_volume (what the chambers' dV/dt uses)
+    against central differences of the value and the slope, at points inside, in both
+    blends and far out on both sides; the three are continuous through every joint."""
+    p = load_preset("small_contractile_1cm")
+    a, w_a, b, w_b = actuator.law_range(p)
+    d = _volume_derivatives(p)
+    h = 1e-7
+    points = np.concatenate([np.linspace(-0.1, 0.6, 71), [a + 0.5 * w_a, b + 0.5 * w_b]])
+    for L in points:
+        V, dV, d2V = (float(v) for v in d(L))
+        fd = (actuator.actuator_volume(p, L + h) - actuator.actuator_volume(p, L - h)) / (2 * h)
+        fd2 = (float(d(L + h)[1]) - float(d(L - h)[1])) / (2 * h)
+        assert dV == pytest.approx(fd, rel=1e-6, abs=1e-9 * V / p.rest_length), L
+        assert d2V == pytest.approx(fd2, rel=1e-5, abs=1e-6 * V / p.rest_length ** 2), L
+    for joint in (a, a + w_a, b, b + w_b):
+        left, right = ([float(v) for v in d(joint + s)] for s in (-1e-10, 1e-10))
+        for k, (x, y) in enumerate(zip(left, right)):
+            scale = max(abs(x), abs(y)) + abs(float(d(joint)[0])) / p.rest_length ** k
+            assert abs(x - y) < 1e-5 * scale, (joint, k, x, y)
+    inside = 0.5 * (a + w_a + b)
+    B, N = braid_length(p), braid_turns(p)
+    assert float(d(inside)[1]) == pytest.approx((B * B - 3 * inside ** 2) / (4 * np.pi * N * N),
+                                                rel=1e-12)

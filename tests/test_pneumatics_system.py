@@ -63,8 +63,9 @@ def test_component_checks_refuse_bad_inputs():
     assert "need 0 <= b < r_lam < 1" in valve.check_values(x0, u0, bad_b)
     chamber = create_component("pam_chamber")
     x0, u0, p0 = chamber.start_vectors()
-    messages = chamber.check_values(x0, [0.0, 0.35, 0.0], p0)
-    assert any(m.startswith("L must lie in") for m in messages)
+    assert "PAM length L must be > 0" in chamber.check_values(x0, [0.0, 0.0, 0.0], p0)
+    assert chamber.check_values(x0, [0.0, 0.35, 0.0], p0) == []   # past the braid length:
+    assert 0.0 < float(chamber.outputs_fn(x0, [0.0, 0.35, 0.0], p0)[2]) < 1e-5   # V continued
     assert "m_flow must be finite" in chamber.check_values(x0, [float("inf"), 0.27, 0.0], p0)
     assert "chamber pressure must be > 0" in chamber.check_values([-5.0, 0.0], u0, p0)
 

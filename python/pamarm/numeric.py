@@ -44,6 +44,7 @@ asin = _unary(ca.asin, np.arcsin)
 acos = _unary(ca.acos, np.arccos)
 tanh = _unary(ca.tanh, np.tanh)
 exp = _unary(ca.exp, np.exp)
+fabs = _unary(ca.fabs, np.abs)
 
 
 def where(condition, if_true, if_false):

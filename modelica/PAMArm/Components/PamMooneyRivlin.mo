@@ -17,7 +17,7 @@ equation
   connect(length.flange, pam.flange_b);
   connect(pressure.port, pam.port);
   F = pam.F;
-  V = pam.V;
+  V = pam.V_int;
   theta = asin(pam.L/pam.B);
   contraction = 1 - pam.L/pam.L0;
 end PamMooneyRivlin;

@@ -16,7 +16,7 @@ import casadi as ca
 from ..arm.build import ArmBuild
 from ..arm.description import PAMS_PER_SECTION
 from ..errors import InputError
-from ..pam.geometry import braid_length, internal_volume
+from ..pam.actuator import actuator_volume
 from ..units import P_ATM
 from .arm_parameters import range_checks, symbolic_arm, tunable_parameters
 from .base import Component, Variable, register
@@ -69,20 +69,15 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
     pams = [model.pams[k // PAMS_PER_SECTION] for k in range(n_q)]
     lengths = ca.vertcat(*[description.sections[k // PAMS_PER_SECTION].rest_length + q[k]
                            for k in range(n_q)])
-    volumes = ca.vertcat(*[internal_volume(pams[k], lengths[k]) for k in range(n_q)])
+    volumes = ca.vertcat(*[actuator_volume(pams[k], lengths[k]) for k in range(n_q)])
     volume_rates = ca.jtimes(volumes, q, qd)
     outputs = ca.vertcat(lengths, volumes, volume_rates,
                          model.pam_forces(q, gauge[:n_q], physical),
                          model.section_angles(q, physical), model.tip_position(q, physical),
                          ca.vec(model.tip_rotation(q, physical).T))
-    braid_margin = ca.vertcat(*[braid_length(pams[k]) - lengths[k] for k in range(n_q)])
     checks = range_checks(tunables, symbols, x, u, p)
     checks += [(message, ca.Function(f"arm_check_{k}", [x, u, p], [function(x, gauge, physical)]))
                for k, (message, function) in enumerate(model.input_checks)]
-    checks.append(("PAM length beyond the braid limit: L must stay below L0/sin(theta0)",
-                   ca.Function("arm_braid_limit", [x, u, p], [ca.mmin(braid_margin)])))
-    checks.append(("PAM internal volume must stay positive",
-                   ca.Function("arm_volume_limit", [x, u, p], [ca.mmin(volumes)])))
 
     def pam_of_section(k):
         """'PAM j of section i' (1-based) of coordinate k."""

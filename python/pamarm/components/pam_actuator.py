@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..pam.geometry import braid_angle, braid_length, internal_volume
-from ..pam.actuator import actuator_force
+from ..pam.geometry import braid_angle
+from ..pam.actuator import actuator_force, actuator_volume, clamped_length
 from ..pam.models import check_model
 from ..pam.parameters import N_POWERS, PamParameters
 from ..pam.presets import load_preset
@@ -63,8 +63,11 @@ def pam_actuator(preset: str = DEFAULT_PRESET, model: str = "gaylord") -> Compon
 
     F from pamarm.pam.actuator.actuator_force: the law (Seed Eq. 1.1 for gaylord, Eq. 2.4/3.2
     force balance, Eq. 4.26 Mooney-Rivlin) with a slack braid (zero force past free
-    contraction, C2), defined at every length; V the internal gas volume (Seed Eq. 3.10), theta the braid
-    angle (Seed Eq. 2.6). Parameters the chosen law does not use are left out.
+    contraction, C2), defined at every length; V the internal gas volume (Seed Eq. 3.10,
+    pamarm.pam.actuator.actuator_volume: continued positive past the bore limits), theta the
+    braid angle (Seed Eq. 2.6) at the length the law is evaluated at (clamped outside its
+    range). Parameters the chosen law does not use are left out; a length <= 0 is the one
+    input refused.
     """
     check_model(model)
     base = load_preset(preset)
@@ -76,12 +79,10 @@ def pam_actuator(preset: str = DEFAULT_PRESET, model: str = "gaylord") -> Compon
     pam = _symbolic_parameters(base, symbols)
     length, pressure = u[0], u[1]
     gauge = pressure - symbols["p_atm"]
-    outputs = ca.vertcat(actuator_force(pam, length, gauge, model), internal_volume(pam, length),
-                         braid_angle(pam, length), 1.0 - length / symbols["rest_length"])
-    braid_margin = braid_length(pam) - length
-    volume = internal_volume(pam, length)
-    used = [k for k in range(len(candidates))
-            if ca.depends_on(ca.vertcat(outputs, braid_margin, volume), p_all[k])]
+    outputs = ca.vertcat(actuator_force(pam, length, gauge, model), actuator_volume(pam, length),
+                         braid_angle(pam, clamped_length(pam, length)),
+                         1.0 - length / symbols["rest_length"])
+    used = [k for k in range(len(candidates)) if ca.depends_on(outputs, p_all[k])]
     p = ca.vertcat(*[p_all[k] for k in used])
     parameters = [candidates[k] for k in used]
     unused = [k for k in range(len(candidates)) if k not in used]
@@ -101,17 +102,16 @@ def pam_actuator(preset: str = DEFAULT_PRESET, model: str = "gaylord") -> Compon
                 Variable("p", "Pa", "absolute pressure inside the PAM", P_ATM + 300e3,
                          min=0.0, display_unit="kPa")],
         outputs=[Variable("F", "N", "tension (positive pulls; extensile PAMs push)", 0.0),
-                 Variable("V", "m3", "internal gas volume (Seed Eq. 3.10)", 0.0,
-                          display_unit="cm3"),
-                 Variable("theta", "rad", "braid angle (Seed Eq. 2.6)", 0.0, display_unit="deg"),
+                 Variable("V", "m3", "internal gas volume (Seed Eq. 3.10; continued past the "
+                          "bore limits)", 0.0, display_unit="cm3"),
+                 Variable("theta", "rad", "braid angle (Seed Eq. 2.6; at the clamped length "
+                          "past the law's range)", 0.0, display_unit="deg"),
                  Variable("contraction", "1", "contraction 1 - L/L0", 0.0)],
         states=[],
         derivatives=function("pam_derivatives", ca.SX(0, 1)),
         outputs_fn=function("pam_outputs", outputs),
-        checks=[("length beyond the braid limit: L must stay below the braid length B = L0/sin(theta0)",
-                 function("braid_limit", braid_margin)),
-                ("length below the bladder limit: the internal volume must stay positive",
-                 function("volume_limit", volume)),
+        checks=[("PAM length must be > 0",
+                 function("length_positive", ca.if_else(length > 0.0, 1.0, -1.0))),
                 ("absolute pressure must be >= 0", function("pressure_positive", pressure))],
         documentation=__doc__ + "\n" + (pam_actuator.__doc__ or ""),
         default_experiment=(0.0, 1.0, 1e-2),

@@ -12,7 +12,6 @@ import dataclasses
 import casadi as ca
 
 from ..errors import InputError, require_finite
-from ..pam.geometry import length_limits
 from ..pam.presets import load_preset
 from ..pneumatics.chamber import ChamberParameters, chamber_volume, chamber_volume_rate
 from ..pneumatics.chamber import pressure_rate
@@ -237,9 +236,7 @@ def chamber_component(chamber: ChamberParameters) -> Component:
                   ("need 1 <= n <= 1.4", ca.fmin(ps["n"] - 1.0, 1.4 - ps["n"])),
                   ("V_tubing and V_dead must be >= 0", ca.fmin(ps["V_tubing"], ps["V_dead"]))]
     if pam is not None:
-        low, high = length_limits(pam)
-        conditions.append((f"L must lie in ({low:.6g}, {high:.6g}) m, where the PAM bore is open",
-                           ca.fmin(us["L"] - low, high - us["L"])))
+        conditions.append(("PAM length L must be > 0", ca.if_else(us["L"] > 0.0, 1.0, -1.0)))
     checks = _checks("chamber", conditions, x, u, p)
     label = "rigid volume" if pam is None else f"PAM {pam.name}"
     return Component("PamChamber", f"Pressure dynamics of a pneumatic chamber ({label})",

@@ -318,7 +318,6 @@ def valves_example_source(n_sections: int) -> str:
     """Modelica source of the example: the arm driven through one valve and chamber per
     PAM from one regulated supply (the system of pamarm.plant.ActuatedArm)."""
     arm = mirrored_arm(n_sections)
-    description = arm.description
     n_q = arm.n_q
     stem = VARIANTS[n_sections]
     name = f"{stem}ArmThroughValves"

@@ -23,16 +23,29 @@ actuator force is defined for every length:
   above SLACK_WIDTH, exactly 0 past free contraction, C2 between, and zero at the same
   free length as the law.
 
+* Gas volume. The seed's internal volume V_int(L) = pi L R^2 - V_B (Seed Eq. 3.10) is
+  positive only between the bore limits and NaN past the braid length (R = sqrt(B^2 - L^2)
+  / (2 pi N)). actuator_volume takes it at the same clamped length and continues it past
+  the clamp, V = V_int(L_c) / (1 + k_a e_a + k_b e_b) with e_b = smooth_hinge(L - b, w_b),
+  e_a = smooth_hinge(a + w_a - L, w_a) the lengths past the law's range and k = |V_int'| /
+  V_int the volume's relative slope at the range's ends: exactly V_int on [a + w_a, b],
+  positive, C2 and falling away from the range at every length (like 1 / e far from it:
+  an exponential would underflow to 0 for the small PAMs a few rest lengths out), so that
+  a chamber compressed past its bore keeps p V^n finite (its pressure rises steeply) and
+  no solver iterate meets NaN. Like the stop, a numerical continuation, not physics.
+
 pamarm.pam.models.force stays the seed's law (metrics, identification and the reports find
 free contraction as its zero); the arm (pamarm.arm.dynamics), the PAM FMU and the Modelica
-PAM models (modelica/PAMArm/PAM) use actuator_force. Parameters may be CasADi symbols.
+PAM models (modelica/PAMArm/PAM) use actuator_force; the chambers (pamarm.pneumatics.chamber),
+the arm FMU's and the PAM FMU's volume outputs use actuator_volume; metrics keep
+pamarm.pam.geometry.internal_volume. Parameters may be CasADi symbols.
 """
 
 import casadi as ca
 import numpy as np
 
-from ..numeric import smooth_hinge, smooth_ramp, where
-from .geometry import bore_limits, braid_turns
+from ..numeric import fabs, smooth_hinge, smooth_ramp, where
+from .geometry import bore_limits, braid_length, braid_turns, internal_volume
 from .models import check_model, force_law
 from .parameters import NEUTRAL_BRAID_ANGLE, PamParameters
 
@@ -99,3 +112,20 @@ def actuator_force_function(p: PamParameters, model: str = "force_balance") -> c
     L, P = ca.SX.sym("L"), ca.SX.sym("P_gauge")
     return ca.Function(f"pam_actuator_force_{model}", [L, P],
                        [actuator_force(p, L, P, model)], ["L", "P_gauge"], ["F"])
+
+
+def internal_volume_slope(p: PamParameters, L):
+    """dV_int/dL = (B^2 - 3 L^2) / (4 pi N^2) (m^2), the derivative of Seed Eq. 3.10."""
+    B, N = braid_length(p), braid_turns(p)
+    return (B * B - 3.0 * L * L) / (4.0 * np.pi * N * N)
+
+
+def actuator_volume(p: PamParameters, L):
+    """Gas volume (m^3) inside the PAM at any length L (m): the seed's V_int (Seed Eq. 3.10)
+    inside the law's range, continued positive, C2 and falling outside it (module
+    docstring)."""
+    a, w_a, b, w_b = law_range(p)
+    e_a, e_b = smooth_hinge(a + w_a - L, w_a), smooth_hinge(L - b, w_b)
+    k_a = fabs(internal_volume_slope(p, a + w_a)) / internal_volume(p, a + w_a)
+    k_b = fabs(internal_volume_slope(p, b)) / internal_volume(p, b)
+    return internal_volume(p, L + e_a - e_b) / (1.0 + k_a * e_a + k_b * e_b)

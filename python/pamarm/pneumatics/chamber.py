@@ -7,9 +7,10 @@ flow m_dot at temperature T:
 
 with n = 1 isothermal (slow, heat exchange with the wall) and n = 1.4 adiabatic (fast).
 A closed chamber (m_dot = 0) thus keeps p V^n constant. V is the PAM's internal volume
-V_int(L) from its braid geometry (Seed Eqs. 3.6-3.10; pamarm.pam.geometry.internal_volume)
-plus tubing and dead (fitting) volumes, and dV/dt = dV_int/dL * dL/dt from the PAM length
-rate the arm model gives.
+V_int(L) from its braid geometry (Seed Eqs. 3.6-3.10) plus tubing and dead (fitting)
+volumes, and dV/dt = dV_int/dL * dL/dt from the PAM length rate the arm model gives.
+V_int is pamarm.pam.actuator.actuator_volume: the seed's between the bore limits (less a
+margin), continued positive, C2 and falling outside, so that no length gives NaN.
 """
 
 from dataclasses import dataclass
@@ -19,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError, require_number
-from ..pam.geometry import internal_volume
+from ..pam.actuator import actuator_volume
 from ..pam.parameters import PamParameters
 from ..units import P_ATM
 from ..numeric import is_symbolic
@@ -40,9 +41,10 @@ def gas_mass(pressure, volume, temperature=T_ROOM):
 
 @lru_cache(maxsize=64)
 def _volume_functions(pam: PamParameters):
-    """CasADi Functions L -> V_int(L) and L -> dV_int/dL for one PAM (AD of Seed Eq. 3.10)."""
+    """CasADi Functions L -> V_int(L) and L -> dV_int/dL for one PAM (AD of Seed Eq. 3.10,
+    continued past the bore limits: pamarm.pam.actuator.actuator_volume)."""
     length = ca.SX.sym("L")
-    volume = internal_volume(pam, length)
+    volume = actuator_volume(pam, length)
     return (ca.Function("V_int", [length], [volume]),
             ca.Function("dV_int_dL", [length], [ca.jacobian(volume, length)]))
 
@@ -59,23 +61,25 @@ def _apply(function, argument):
 
 
 def pam_volume_slope(pam: PamParameters, length):
-    """dV_int/dL in m^2 at PAM length L, by automatic differentiation of Seed Eq. 3.10.
+    """dV_int/dL in m^2 at PAM length L, by automatic differentiation of Seed Eq. 3.10
+    (its continuation outside the law's range included).
 
-    With V_int = L (B^2 - L^2) / (4 pi N^2) - V_B this is (B^2 - 3 L^2) / (4 pi N^2):
+    With V_int = L (B^2 - L^2) / (4 pi N^2) - V_B this is (B^2 - 3 L^2) / (4 pi N^2) inside:
     positive below the neutral angle's length B/sqrt(3), negative above.
     """
     return _apply(_volume_functions(pam)[1], length)
 
 
 def chamber_volume(pam, length, tubing_volume=0.0, dead_volume=0.0):
-    """Gas volume in m^3: V_int(L) of the PAM (Seed Eq. 3.10) + tubing + dead volume.
+    """Gas volume in m^3: V_int(L) of the PAM (Seed Eq. 3.10, continued past the bore
+    limits) + tubing + dead volume.
 
     pam=None is a rigid chamber (tubing and dead volume only; the length is ignored).
     """
     rigid = tubing_volume + dead_volume
     if pam is None:
         return rigid + 0.0 * length
-    return internal_volume(pam, length) + rigid
+    return actuator_volume(pam, length) + rigid
 
 
 def chamber_volume_rate(pam, length, length_rate):

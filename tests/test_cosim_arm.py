@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pamarm.arm.description import default_arm
-from pamarm.arm.dynamics import ArmModel
+from pamarm.arm.build import ArmBuild
 from pamarm.cosim import CosimError, FmuSlave, Master, System
 from pamarm.cosim.element import Element
 from pamarm.cosim.recorder import read_results
@@ -28,7 +27,8 @@ HORIZON = 0.4
 def reference():
     scenario = load_scenario(SCENARIOS / "single_section_loads.toml")
     arm = next(c for c in scenario.components if c.name == "arm")
-    plant = ActuatedArm(ArmModel(default_arm(1), damping=arm.build["damping"]), supply_pressure=653.325e3)
+    plant = ActuatedArm.from_build(ArmBuild(n_sections=1, damping=arm.build["damping"]),
+                                   supply_pressure=653.325e3)
     x0 = np.concatenate([np.zeros(6), np.full(3, P_ATM), np.zeros(3)])
     return plant, x0
 
@@ -113,8 +113,8 @@ def test_input_derivatives_into_the_arm_bring_the_three_section_cosimulation_clo
     horizon = 3.0
     scenario = load_scenario(SCENARIOS / "three_section_motions.toml")
     description = next(c for c in scenario.components if c.name == "arm").build
-    plant = ActuatedArm(ArmModel(default_arm(3), damping=description["damping"], buckling=True),
-                        supply_pressure=653.325e3)
+    plant = ActuatedArm.from_build(ArmBuild(n_sections=3, damping=description["damping"]),
+                                   supply_pressure=653.325e3)
     errors, reference = {}, None
     for derivatives in (False, ["arm"]):
         _, variant = scenario.override({"master.input_derivatives": derivatives}).variants()[0]

@@ -7,8 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pamarm.arm.description import default_arm
-from pamarm.arm.dynamics import ArmModel
+from pamarm.arm.build import ArmBuild
 from pamarm.arm.statics import inverse_statics
 from pamarm.cosim.recorder import read_results
 from pamarm.scenarios.runner import run_scenario
@@ -19,8 +18,8 @@ SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "section_setpoint
 
 
 def test_reach_target_playback_through_pressure_pids_reaches_the_inverse_statics_pose(tmp_path):
-    target = inverse_statics(ArmModel(default_arm(1), damping=20.0), theta=math.radians(30.0), phi=0.0,
-                             payload=0.0)
+    target = inverse_statics(ArmBuild(n_sections=1, damping=20.0).model(),   # the scenario's arm
+                             theta=math.radians(30.0), phi=0.0, payload=0.0)
     run_scenario(load_scenario(SCENARIO), tmp_path, plots=False, echo=lambda line: None)
     frame = read_results(tmp_path / "result.parquet")
     final = frame.iloc[-1]

@@ -281,8 +281,8 @@ def test_a_build_carries_parameter_values_to_the_model_and_the_fmu_starts():
     pams[2] = pams[2].replace(stress_intercepts=(1305e3, 0.0, 800e3, 0.0, 0.0))
     damping = np.full(9, 50.0)
     damping[1] = 70.0
-    reference = ArmModel(arm.replace(sections=tuple(sections)), damping=damping, buckling=True,
-                         pams=pams)
+    reference = ArmModel(arm.replace(sections=tuple(sections)), damping=damping, pams=pams,
+                         **SEED_PHYSICS)
     rng = np.random.default_rng(3)
     x = np.concatenate([rng.uniform(-0.004, 0.004, 9), rng.uniform(-0.05, 0.05, 9)])
     u = np.array([GAUGE[k % 3] for k in range(9)] + [0.02])

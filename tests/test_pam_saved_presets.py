@@ -97,9 +97,11 @@ def test_an_arm_takes_the_saved_preset(fit, monkeypatch):
     assert starts["section[1].pam.braid_angle"] == pam.braid_angle
     assert starts["section[1].pam.E3I"] == pam.stress_intercepts[2]
     x, u, p = component.start_vectors()
-    forces = np.array(build.model().pam_forces(x[:3], u[:3] - P_ATM)).ravel()
-    expected = [force(pam, build.description().sections[0].rest_length, u[k] - P_ATM)
+    gauge = u[:3] - P_ATM + 400e3         # where the fitted Festo law pulls at the section's length
+    forces = np.array(build.model().pam_forces(x[:3], gauge)).ravel()
+    expected = [force(pam, build.description().sections[0].rest_length, gauge[k])
                 for k in range(3)]
+    assert min(expected) > 1.0            # not slack: the law itself (slack = 0 N otherwise)
     np.testing.assert_allclose(forces, expected, rtol=1e-12)
 
 

@@ -7,8 +7,8 @@ the error in the second after the payload step and in the last lap, how closely 
 chambers follow the MPC's pressure model over a sample, the MPC's solve time
 per sample (median, 99th percentile, max over every sample of the run; wall clock, and
 the thread's CPU time, which the other processes of a loaded machine do not inflate) and
-the machine's load. With --compare it also runs the quasi-static prediction model and
-qpOASES in place of the box QP, with --horizons other horizons and numbers of set-point
+the machine's load. With --compare it also runs the quasi-static prediction model,
+qpOASES in place of the box QP and one prediction stage per sample, with --horizons other horizons and numbers of set-point
 moves (the choices the defaults were measured against). Goals (issue 15): RMS < 2 mm,
 median < 10 ms, 99th percentile < 20 ms. Prints figures; no limits.
 Run: .venv/bin/python benchmarks/bench_mpc.py [--compare] [--horizons]
@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pamarm.errors import PamarmError
 from pamarm.scenarios import load_scenario
 from pamarm.scenarios.blocks import mpc_parameters
 from pamarm.scenarios.runner import run_scenario
@@ -104,14 +105,18 @@ def show(label: str, figures: dict) -> None:
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--compare", action="store_true",
-                        help="also run the quasi-static model and qpOASES")
+                        help="also run the quasi-static model, qpOASES and one stage per sample")
     parser.add_argument("--horizons", action="store_true",
                         help="also run other horizons and numbers of set-point moves")
     arguments = parser.parse_args()
     show("mpc_track (inertial model, box QP)", run({}))
     if arguments.compare:
-        show("mpc_track, quasi-static model", run({"blocks.mpc.model": "quasi_static"}))
+        try:
+            show("mpc_track, quasi-static model", run({"blocks.mpc.model": "quasi_static"}))
+        except PamarmError as error:   # singular at the hanging start on the seed's physics
+            print(f"mpc_track, quasi-static model: {error}")
         show("mpc_track, qpOASES", run({"blocks.mpc.qp_solver": "qpoases"}))
+        show("mpc_track, one prediction stage per sample", run({"blocks.mpc.substeps": 1}))
     if arguments.horizons:
         for horizon, moves in HORIZONS:
             show(f"mpc_track, horizon {horizon} samples, {moves} moves",

@@ -165,6 +165,22 @@ def test_a_sample_holds_its_set_points_over_its_prediction_stages(plant, pose):
     assert np.all(mpc.block_starts % 2 == 0)
 
 
+def test_the_set_point_floor_is_the_plants_dead_band(plant, pose):
+    """pressure_min None (the default): the PAMs' dead band, below which a set point moves
+    the arm only through the bladder law (0 for the preset; 186.8 kPa as derived from the
+    seed's Ch. 3 statements, pamarm.pam.studies.ch3_deadband, as build parameters); a
+    given pressure_min wins."""
+    assert RtiMpc(plant, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0)).pressure_min == 0.0
+    banded = ActuatedArm.from_build(ArmBuild(parameters={
+        f"section[{i}].pam.deadband_pressure": 186.8e3 for i in (1, 2, 3)}))
+    mpc = RtiMpc(banded, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0))
+    assert mpc.pressure_min == 186.8e3
+    x = np.concatenate([pose.q, np.zeros(plant.n), PRESSURES + P_ATM, np.zeros(plant.n)])
+    assert np.all(mpc.solve(0.0, x) >= 186.8e3)
+    given = RtiMpc(banded, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0), MpcSettings(pressure_min=0.0))
+    assert given.pressure_min == 0.0
+
+
 def test_restored_state_repeats_a_sample(plant, pose):
     """save_state / restore_state (iterated coupling): a sample solved again from the saved
     state gives the same set points and records it once."""

@@ -8,6 +8,8 @@ import pytest
 from pamarm.pam import studies
 from pamarm.pam.gaylord import gaylord_blocked_force
 from pamarm.pam.force_balance import corrected_pressure
+from pamarm.pam.presets import load_preset
+from pamarm.pam.studies import CH3_STATEMENTS, ch3_deadband, ch3_statements
 
 
 def test_section_3_4_1_blocked_force_matching():
@@ -67,3 +69,24 @@ def test_known_load_study_figs_3_13_3_15():
         strokes = rows.sort_values("load")["stroke"].to_numpy()
         assert np.all(np.diff(strokes) <= 0) and strokes[0] > 0, pam
     assert np.allclose(table["work"], table["load"] * table["stroke"])
+
+
+def test_the_dead_band_derived_from_ch3_meets_the_other_two_statements_within_15_percent():
+    """Seed Sec. 3.2-3.3 on the 1 cm contractile PAM (the arm's): 50 N more blocked force
+    than the extensile PAMs at 552 kPa, near zero force at 207 kPa, about 24 % free stroke.
+    The dead band solved from the first (186.8 kPa, docs/arm_statics.md) gives the other two
+    within 15 % (5.5 % of the 552 kPa blocked force at 207 kPa, 25.3 % free contraction);
+    the preset's P_DB = 0 misses all three (+198 N, 37 %, 28.7 %)."""
+    preset = load_preset("small_contractile_1cm")
+    P_DB = ch3_deadband()
+    assert 150e3 < P_DB < 220e3
+    claims = ch3_statements(preset.replace(deadband_pressure=P_DB))
+    assert claims["blocked_force_margin_N"] == pytest.approx(
+        CH3_STATEMENTS["blocked_force_margin_N"], rel=1e-6)            # solved for
+    assert 0.0 < claims["force_fraction_207kPa"] < 0.15
+    assert claims["free_contraction"] == pytest.approx(CH3_STATEMENTS["free_contraction"],
+                                                       rel=0.15)
+    bare = ch3_statements(preset.replace(deadband_pressure=0.0))
+    assert bare["blocked_force_margin_N"] > 1.15 * CH3_STATEMENTS["blocked_force_margin_N"]
+    assert bare["force_fraction_207kPa"] > 0.15
+    assert bare["free_contraction"] > 1.15 * CH3_STATEMENTS["free_contraction"]

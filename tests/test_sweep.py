@@ -331,3 +331,20 @@ y = ["free_stroke"]
     units = pd.read_parquet(tmp_path / "a.parquet").attrs["units"]
     assert units["in.pressure"] == "Pa" and units["in.braid_angle"] == "rad"
     assert units["blocked_force"] == "N"
+
+
+def test_the_arm_tasks_take_the_build_s_physics_keys():
+    """arm_statics runs on ArmBuild's seed physics by default; slack = false, contact = false
+    is the pushing-PAM model (both as forward statics of that build computes them)."""
+    from pamarm.arm.build import ArmBuild
+    from pamarm.arm.statics import forward_statics
+    from pamarm.sweep.computations import arm_statics
+
+    pressures = [300e3, 0.0, 0.0]
+    for keys in ({}, {"slack": False, "contact": False}):
+        point = arm_statics(300e3, n_sections=1, **keys)
+        expected = forward_statics(ArmBuild(1, damping=0.0, **keys).model(), pressures, 0.0)
+        assert point["theta_1"] == pytest.approx(expected.theta[0], rel=1e-9)
+    seed, pushing = arm_statics(300e3, n_sections=1), arm_statics(300e3, n_sections=1, slack=False,
+                                                                  contact=False)
+    assert abs(seed["theta_1"] - pushing["theta_1"]) > 1e-3

@@ -47,7 +47,7 @@ import numpy as np
 from threadpoolctl import ThreadpoolController
 
 from ..arm.statics import P_MAX_GAUGE
-from ..errors import InputError, require_integer, require_nonnegative, require_positive
+from ..errors import InputError, PamarmError, require_integer, require_nonnegative, require_positive
 from ..native import NativeFunction
 from ..plant import ActuatedArm
 from ..units import P_ATM
@@ -74,7 +74,8 @@ class MpcSettings:
     (move blocking, move_blocks: the first moves one sample each, the later ones longer),
     prediction stages per sample (substeps),
     pressure-loop time constant (s), prediction model, Bryson scales (tip m, pressure Pa,
-    set-point change Pa per sample), set-point range (gauge Pa), the trust region of one
+    set-point change Pa per sample), set-point range (gauge Pa; pressure_min None: the
+    plant's dead band, RtiMpc.pressure_min), the trust region of one
     SQP step (largest set-point change, Pa), payload-estimate filter time (s), QP solver,
     SQP iterations at the first sample (later samples take one)."""
 
@@ -86,7 +87,7 @@ class MpcSettings:
     tip_scale: float = 1e-3
     pressure_scale: float = 300e3
     rate_scale: float = 20e3
-    pressure_min: float = 0.0
+    pressure_min: float | None = None
     pressure_max: float = P_MAX_GAUGE
     step_limit: float = 50e3
     estimate_time: float = 0.1
@@ -104,10 +105,12 @@ class MpcSettings:
             raise InputError("model", self.model, f"one of {', '.join(MODELS)}")
         for name in ("tip_scale", "pressure_scale", "rate_scale"):
             require_positive(name, getattr(self, name))
-        require_nonnegative("pressure_min", self.pressure_min)
-        if not self.pressure_min < self.pressure_max <= P_MAX_GAUGE:
+        if self.pressure_min is not None:
+            require_nonnegative("pressure_min", self.pressure_min)
+        low = self.pressure_min or 0.0
+        if not low < self.pressure_max <= P_MAX_GAUGE:
             raise InputError("pressure_max", self.pressure_max,
-                             f"a gauge pressure above pressure_min ({self.pressure_min:g} Pa) "
+                             f"a gauge pressure above pressure_min ({low:g} Pa) "
                              f"and at most {P_MAX_GAUGE:g} Pa")
         require_positive("step_limit", self.step_limit)
         require_positive("estimate_time", self.estimate_time)
@@ -204,6 +207,15 @@ class Prediction:
         return r0.ravel(), g_m.ravel()
 
 
+def dead_band(plant: ActuatedArm) -> float:
+    """The largest dead-band pressure of the plant's PAMs (gauge Pa; Seed Eq. 2.3): below it
+    a PAM's pressure term is zero, so its set point moves the arm only through the bladder
+    law's pressure slope and the Gauss-Newton step sees almost no gradient (measured: with
+    a 187 kPa dead band and a 0 kPa floor the far start of tests/test_mpc.py ends 365 mm
+    off the circle). The MPC's default set-point floor."""
+    return max(float(p.deadband_pressure) for p in plant.model.pams)
+
+
 class RtiMpc:
     """The real-time-iteration MPC: `solve(time, x)` gives the set points (gauge Pa) for the
     measured plant state x = [q; qd; p (absolute Pa); ...] at `time`, tracking `target`
@@ -219,6 +231,11 @@ class RtiMpc:
             raise InputError("target", type(target).__name__, "a target with positions(times)")
         self.plant, self.target, self.settings = plant, target, settings
         self.n, self.layout = plant.n, plant.layout
+        self.pressure_min = dead_band(plant) if settings.pressure_min is None \
+            else settings.pressure_min
+        if not self.pressure_min < settings.pressure_max:
+            raise InputError("pressure_max", settings.pressure_max, f"a gauge pressure above "
+                             f"pressure_min ({self.pressure_min:g} Pa, the PAMs' dead band)")
         self.prediction = Prediction(plant, settings, compiled)
         self.prediction.functions            # generated and compiled now, not in the first sample
         self.decay = float(np.exp(-settings.step / settings.time_constant))
@@ -305,7 +322,7 @@ class RtiMpc:
         references = self.target.positions(time + s.step * np.arange(1, N + 1))
         first = self.u is None
         if first:
-            self.u = np.tile(np.clip(P0, s.pressure_min, s.pressure_max), (N, 1))
+            self.u = np.tile(np.clip(P0, self.pressure_min, s.pressure_max), (N, 1))
             self.q = np.tile(q0, (N, 1))
             self.applied = self.u[0].copy()
         for _ in range(s.initial_iterations if first else 1):
@@ -361,6 +378,11 @@ class RtiMpc:
     def _sqp_step(self, q0, v0, P0, payload, references):
         s, n, N = self.settings, self.n, self.settings.stages
         condensed = self.condense(q0, v0, P0, payload, references)
+        if not (np.all(np.isfinite(condensed.tip_gains)) and np.all(np.isfinite(condensed.tip_errors))):
+            raise PamarmError(f"mpc: the {s.model} prediction is singular at the measured state "
+                              "(its stage Jacobian cannot be inverted: with model = "
+                              "'quasi_static', slack PAMs at rest have no static stiffness); "
+                              "use model = 'inertial'")
         per_stage = 1.0 / np.sqrt(s.substeps)               # a weight per time, not per stage
         e = condensed.tip_errors.ravel() * (per_stage / s.tip_scale)
         T = condensed.tip_gains.reshape(3 * N, -1) * (per_stage / s.tip_scale)
@@ -373,10 +395,10 @@ class RtiMpc:
             + w_r * self.difference.T @ changes
         held = self.u[self.block_starts] / PRESSURE_UNIT    # the moves of the (blocked) guess
         limit = s.step_limit / PRESSURE_UNIT                # trust region of the step
-        lower = np.maximum(s.pressure_min / PRESSURE_UNIT - held, -limit).ravel()
+        lower = np.maximum(self.pressure_min / PRESSURE_UNIT - held, -limit).ravel()
         upper = np.minimum(s.pressure_max / PRESSURE_UNIT - held, limit).ravel()
         dz = self._qp(0.5 * (H + H.T), g, lower, upper)
-        self.u = np.clip((u + self.blocking @ dz) * PRESSURE_UNIT, s.pressure_min,
+        self.u = np.clip((u + self.blocking @ dz) * PRESSURE_UNIT, self.pressure_min,
                          s.pressure_max).reshape(N, n)
         self.q = self.q + condensed.q_offsets + condensed.q_gains @ dz
 

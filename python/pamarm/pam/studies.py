@@ -1,6 +1,7 @@
 """Parametric studies of the seed as tables (pandas DataFrames, SI columns, no plotting):
 the braid-angle study of Ch. 3 (Figs. 3.16-3.21), the PAM-set and known-load comparisons
-of Sec. 3.4.1 (Figs. 3.9-3.15) and the bladder-thickness study of Ch. 2 (Figs. 2.14, 2.15).
+of Sec. 3.4.1 (Figs. 3.9-3.15) and the bladder-thickness study of Ch. 2 (Figs. 2.14, 2.15);
+and the seed's Sec. 3.2 statements on the arm's 1 cm contractile PAM (ch3_statements).
 """
 
 import math
@@ -158,3 +159,37 @@ def bladder_thickness_study(base: PamParameters = None, thicknesses=TABLE_2_2_TH
                 "free_contraction": contraction,
             })
     return pd.DataFrame(rows)
+
+
+CH3_STATEMENTS = {"blocked_force_margin_N": 50.0, "free_contraction": 0.24}
+"""Seed Sec. 3.2 on the small contractile PAM (the arm's): "up to 50 N blocked force more
+than the extensile PAMs after overcoming its higher dead-band pressure" (at the top test
+pressure, 552 kPa) and "approximately 24% free stroke"; Sec. 3.3 adds that its 207 kPa case
+has "near zero force levels" (no number: ch3_statements gives the fraction of the 552 kPa
+blocked force)."""
+
+
+def ch3_statements(pam: PamParameters = None, model: str = "force_balance") -> dict:
+    """What the force law of `pam` (default the preset small_contractile_1cm) gives for the
+    three Ch. 3 statements of CH3_STATEMENTS, with the Table 3.1 extensile presets: the
+    blocked force at 552 kPa above the larger extensile one (N), the 207 kPa blocked force
+    as a fraction of the 552 kPa one, the free contraction at 552 kPa (Seed Eqs. 2.8, 3.2)."""
+    pam = load_preset("small_contractile_1cm") if pam is None else pam
+    extensile = max(abs(metrics.blocked_force(load_preset(name), STUDY_PRESSURE, model))
+                    for name in SET_PAMS if load_preset(name).kind == "extensile")
+    blocked = metrics.blocked_force(pam, STUDY_PRESSURE, model)
+    return {"blocked_force_margin_N": blocked - extensile,
+            "force_fraction_207kPa": metrics.blocked_force(pam, 207e3, model) / blocked,
+            "free_contraction": metrics.free_contraction(pam, STUDY_PRESSURE, model)}
+
+
+def ch3_deadband(pam: PamParameters = None, model: str = "force_balance") -> float:
+    """The dead band (gauge Pa) at which `pam` (default small_contractile_1cm) meets the
+    50 N statement of CH3_STATEMENTS exactly: at L0 both bladder strains vanish and the
+    blocked force is (P - P_DB) pi R0^2 (2 tan^2 theta0 - 1) (Seed Eqs. 2.8, 3.1-3.2), so
+    P_DB = 552 kPa - (F_extensile + 50 N) / (pi R0^2 (2 tan^2 theta0 - 1))."""
+    pam = load_preset("small_contractile_1cm") if pam is None else pam
+    margin = ch3_statements(pam.replace(deadband_pressure=0.0), model)["blocked_force_margin_N"]
+    slope = math.pi * pam.outer_radius ** 2 * (2.0 * math.tan(pam.braid_angle) ** 2 - 1.0)
+    return STUDY_PRESSURE - (STUDY_PRESSURE * slope - margin
+                             + CH3_STATEMENTS["blocked_force_margin_N"]) / slope

@@ -150,10 +150,11 @@ def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: 
                 "tip_scale": value("tip_scale", "m", "1mm"),
                 "pressure_scale": value("pressure_scale", "Pa", "300kPa"),
                 "rate_scale": value("rate_scale", "Pa", "20kPa"),
-                "pressure_min": value("pressure_min", "Pa", "0kPa"),
                 "pressure_max": value("pressure_max", "Pa", "621kPa"),
                 "step_limit": value("step_limit", "Pa", "50kPa"),
                 "estimate_time": value("estimate_time", "s", "100ms")}
+    if "pressure_min" in options:   # else the plant's dead band (controllers.mpc.dead_band)
+        keywords["pressure_min"] = value("pressure_min", "Pa", "0kPa")
     for key in ("horizon", "moves", "initial_iterations", "substeps", "model", "qp_solver"):
         if key in options:
             keywords[key] = options[key]

@@ -53,15 +53,17 @@ def pam_metrics(preset: str, pressure: float, model: str = "force_balance",
 
 
 @lru_cache(maxsize=16)
-def _arm_model(n_sections: int, ossicles: bool, buckling: bool):
+def _arm_model(n_sections: int, ossicles: bool, buckling: bool, slack: bool, contact: bool):
     """One ArmModel per arm variant and worker process (building it costs more than a solve)."""
     from ..arm.build import ArmBuild
 
-    return ArmBuild(n_sections, damping=0.0, ossicles=ossicles, buckling=buckling).model()
+    return ArmBuild(n_sections, damping=0.0, ossicles=ossicles, buckling=buckling, slack=slack,
+                    contact=contact).model()
 
 
 def plan_arm_statics(pressure: float, active_pam: int = 0, payload: float = 0.0,
-                     n_sections: int = 3, ossicles: bool = True, buckling: bool = True) -> PointPlan:
+                     n_sections: int = 3, ossicles: bool = True, buckling: bool = True,
+                     slack: bool = True, contact: bool = True) -> PointPlan:
     """A PAM index within the arm's PAMs; one bending angle per section."""
     from ..arm.description import PAMS_PER_SECTION
 
@@ -76,12 +78,13 @@ def plan_arm_statics(pressure: float, active_pam: int = 0, payload: float = 0.0,
 
 
 def arm_statics(pressure: float, active_pam: int = 0, payload: float = 0.0,
-                n_sections: int = 3, ossicles: bool = True, buckling: bool = True) -> dict:
+                n_sections: int = 3, ossicles: bool = True, buckling: bool = True,
+                slack: bool = True, contact: bool = True) -> dict:
     """Equilibrium of the seed's arm with one PAM at a gauge pressure (Seed Secs. 5.4, 6.3):
     tip position, bending angle per section and the stability verdict."""
     from ..arm.statics import forward_statics
 
-    model = _arm_model(n_sections, ossicles, buckling)
+    model = _arm_model(n_sections, ossicles, buckling, slack, contact)
     pressures = np.zeros(model.n_q)
     pressures[active_pam] = pressure
     solution = forward_statics(model, pressures, payload)
@@ -97,11 +100,13 @@ def plan_arm_workspace(**inputs) -> PointPlan:
 
 
 def arm_workspace(payload: float = 0.0, ossicles: bool = True, n_sections: int = 3,
-                  n_steps: int = 8, shrink: float | None = None, buckling: bool = True) -> dict:
+                  n_steps: int = 8, shrink: float | None = None, buckling: bool = True,
+                  slack: bool = True, contact: bool = True) -> dict:
     """Bounded planar workspace of all one-active-PAM combinations (Seed Sec. 6.3.2)."""
     from ..arm.workspace import SEED_SHRINK, workspace
 
-    space = workspace(_arm_model(n_sections, ossicles, buckling), payload, n_steps=n_steps,
+    space = workspace(_arm_model(n_sections, ossicles, buckling, slack, contact), payload,
+                      n_steps=n_steps,
                       shrink=SEED_SHRINK if shrink is None else shrink, ossicles=ossicles)
     return {"area": space.area, "unconverged": space.unconverged,
             "tip_points": int(len(space.points))}

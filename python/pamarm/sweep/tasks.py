@@ -212,7 +212,8 @@ register(Task(
     function="pamarm.sweep.computations:arm_statics",
     planner="pamarm.sweep.computations:plan_arm_statics",
     inputs={"pressure": GAUGE_PRESSURE, "active_pam": Input("integer", 0), "payload": MASS,
-            "n_sections": COUNT, "ossicles": FLAG, "buckling": FLAG},
+            "n_sections": COUNT, "ossicles": FLAG, "buckling": FLAG, "slack": FLAG,
+            "contact": FLAG},
     required=("pressure",),
     description="equilibrium of the seed's arm with one pressurized PAM (seed Secs. 5.4, 6.3)",
 ))
@@ -223,7 +224,7 @@ register(Task(
     planner="pamarm.sweep.computations:plan_arm_workspace",
     inputs={"payload": MASS, "ossicles": FLAG, "n_sections": COUNT, "n_steps": COUNT,
             "shrink": Input("dimensionless", 0.0, 1.0, "a fraction in [0, 1]"),
-            "buckling": FLAG},
+            "buckling": FLAG, "slack": FLAG, "contact": FLAG},
     required=(),
     description="bounded planar workspace of the 3**N one-active-PAM combinations (Sec. 6.3.2)",
 ))

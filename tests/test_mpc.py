@@ -181,6 +181,21 @@ def test_the_set_point_floor_is_the_plants_dead_band(plant, pose):
     assert given.pressure_min == 0.0
 
 
+def test_a_singular_prediction_is_an_error_not_nan_set_points(plant):
+    """At the state a co-simulation starts from (q = 0, no pressure) the seed's slack PAMs sit
+    at their free length and the stack is not engaged: the static balance has no stiffness,
+    so the quasi-static prediction cannot be solved; the MPC says so instead of sending NaN
+    set points (the inertial model, whose stage Jacobian holds M / h^2, solves it)."""
+    n = plant.n
+    x = np.concatenate([np.zeros(2 * n), np.full(n, P_ATM), np.zeros(n)])
+    quasi_static = RtiMpc(plant, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0),
+                          MpcSettings(model="quasi_static"))
+    with pytest.raises(PamarmError, match="quasi_static prediction is singular"):
+        quasi_static.solve(0.0, x)
+    inertial = RtiMpc(plant, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0))
+    assert np.all(np.isfinite(inertial.solve(0.0, x)))
+
+
 def test_restored_state_repeats_a_sample(plant, pose):
     """save_state / restore_state (iterated coupling): a sample solved again from the saved
     state gives the same set points and records it once."""

@@ -156,6 +156,8 @@ def test_bad_problem_input_raises_input_error(plant):
         ReachProblem(plant, 1)
     with pytest.raises(InputError, match="hessian"):
         ReachProblem(plant, 4, hessian="newton")
+    with pytest.raises(InputError, match="guess"):
+        ReachProblem(plant, 4, controls="valve", guess="quasi-static")
     with pytest.raises(InputError, match="tip"):
         ReachTarget((0.0, float("nan"), 0.3))
 
@@ -195,7 +197,7 @@ def test_cli_without_optimization_table_exits_2(tmp_path, capsys):
     assert "optimization" in capsys.readouterr().err
 
 
-def test_initial_guess_is_the_quasi_static_reach(problem, plant, hanging_tip):
+def test_blend_guess_is_the_quasi_static_blend(problem, plant, hanging_tip):
     """Node poses are equilibria of the node pressures; qd and the accelerations are the
     time derivatives of q (central differences), zero at both ends."""
     from pamarm.arm.statics import inverse_statics, static_balance
@@ -204,7 +206,7 @@ def test_initial_guess_is_the_quasi_static_reach(problem, plant, hanging_tip):
     statics = inverse_statics(plant.model, tip=target.tip)
     layout = problem.layout
     x0 = plant.hanging_state()[:layout.size]
-    Z, _, AC, _, _ = problem.initial_guess(x0, statics, target.duration)
+    Z, _, AC, _, _ = problem.blend_guess(x0, statics, target.duration)
     n, h = plant.n, target.duration / problem.intervals
     states = (Z * problem.scales[:, None]).T
     balance = static_balance(plant.model)
@@ -219,13 +221,14 @@ def test_initial_guess_is_the_quasi_static_reach(problem, plant, hanging_tip):
 
 
 def test_a_crawling_static_cold_solve_continues_with_the_coupled_hessian():
-    """The "up" reach of the seed's three-section arm ((0, -3, -4) cm from the hanging tip):
-    the static Hessian alone crawls past IPOPT's 300 iterations (docs/optimize.md); the
-    solve continues from its last iterate with the coupled Hessian and reaches the target."""
+    """The "up" reach of the seed's three-section arm ((0, -3, -4) cm from the hanging tip)
+    from the blend guess: the static Hessian alone crawls past IPOPT's 300 iterations
+    (docs/design/optimize.md); the solve continues from its last iterate with the coupled
+    Hessian and reaches the target."""
     from pamarm.plant import ActuatedArm
     plant = ActuatedArm(ArmModel(default_arm(3), damping=DEFAULT_DAMPING))
     hanging = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
-    problem = ReachProblem(plant, 50, 2)
+    problem = ReachProblem(plant, 50, 2, guess="blend")
     trajectory = problem.solve(ReachTarget(tuple(hanging + [0.0, -0.03, -0.04]), duration=2.0))
     assert trajectory.success and trajectory.iterations > 300
     assert trajectory.tip_error < 1e-4

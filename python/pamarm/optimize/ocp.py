@@ -34,9 +34,13 @@ from ..plant import ActuatedArm, StateLayout
 from ..units import P_ATM
 from .collocation import radau_scheme
 from .derivatives import HESSIANS, assembled_hessian, assembled_jacobian, point_derivatives
+from .quasistatic import QuasiStaticReach
 
 OBJECTIVES = ("effort", "air", "time")
 CONTROLS = ("setpoint", "valve")
+GUESSES = ("quasi-static", "blend")
+"""Initial guesses of a cold solve: the quasi-static plan (ReachProblem.plan_guess; set
+points only) or the quasi-static blend (ReachProblem.blend_guess)."""
 
 SCALE_Q, SCALE_QD, SCALE_P, SCALE_A, SCALE_FORCE = 1e-2, 1e-1, 1e5, 1.0, 1.0
 """Variable scales: q in cm, qd in dm/s, pressures in bar, accelerations in m/s^2, N."""
@@ -278,7 +282,8 @@ class ReachProblem:
     curvature in q alone and across q and qd dropped), "exact" (see
     pamarm.optimize.derivatives) or "limited-memory" (IPOPT's L-BFGS); compiled: the point
     derivatives as C (gcc, cached in the user cache, pamarm.resources) instead of CasADi's VM;
-    progress: optional callable(iterations), called every PROGRESS_ITERATIONS IPOPT
+    guess: the cold start, one of GUESSES (default: "quasi-static" with set points, "blend"
+    with valve commands); progress: optional callable(iterations), called every PROGRESS_ITERATIONS IPOPT
     iterations of a solve (a command's progress line).
     """
 
@@ -286,11 +291,16 @@ class ReachProblem:
                  controls: str = "setpoint", objective: str = "effort",
                  air_budget: float | None = None, with_orientation: bool = False,
                  with_angles: bool = False, waypoints: int = 0, hessian: str = "static",
-                 compiled: bool = True, progress=None):
+                 compiled: bool = True, guess: str | None = None, progress=None):
         if not isinstance(plant, ActuatedArm):
             raise InputError("plant", type(plant).__name__, "an ActuatedArm")
         if controls not in CONTROLS:
             raise InputError("controls", controls, f"one of {CONTROLS}")
+        if guess is None:
+            guess = "quasi-static" if controls == "setpoint" else "blend"
+        if guess not in (GUESSES if controls == "setpoint" else ("blend",)):
+            raise InputError("guess", guess, f"one of {GUESSES} with set points, "
+                                             f"'blend' with valve commands")
         if objective not in OBJECTIVES:
             raise InputError("objective", objective, f"one of {OBJECTIVES}")
         for name, value, low in (("intervals", intervals, 2), ("degree", degree, 1),
@@ -305,6 +315,7 @@ class ReachProblem:
         self.layout = plant.layout if controls == "valve" else plant.setpoint_layout
         self.intervals, self.degree = intervals, degree
         self.controls, self.objective, self.hessian = controls, objective, hessian
+        self.guess = guess
         self.with_orientation, self.with_angles, self.n_waypoints = \
             with_orientation, with_angles, waypoints
         self.scales = self._scales()
@@ -447,6 +458,8 @@ class ReachProblem:
         self.solver = ca.nlpsol("reach", "ipopt", self._nlp, self._options)
         self._warm_solver = None
         self._coupled = None
+        self._planner = None if self.guess == "blend" else QuasiStaticReach(
+            self.plant, self.intervals, self.degree, compiled=self.compiled)
         self.air = ca.Function("air", [self._nlp["x"], self._nlp["p"]], [air])
 
     def _collocation_states(self, Z, ZI):
@@ -517,10 +530,12 @@ class ReachProblem:
             parts.append(np.zeros(n))
         return np.concatenate(parts)
 
-    def initial_guess(self, x0, statics, duration):
-        """The quasi-static reach: pressures blended from x0's to the inverse statics' by a
-        smooth step b(t) (zero rate and acceleration at both ends), q(t) the equilibrium at those pressures, qd and accelerations its
-        time derivatives; set points that make the pressure loop follow (closed valves)."""
+    def blend_guess(self, x0, statics, duration):
+        """A quasi-static blend (the valve form's initial guess, and the set-point form's when
+        the quasi-static plan fails): pressures blended from x0's to the inverse statics' by a
+        smooth step b(t) (zero rate and acceleration at both ends), q(t) the equilibrium at
+        those pressures, qd and accelerations its time derivatives; set points that make the
+        pressure loop follow (closed valves)."""
         n, d, N, layout = self.n, self.degree, self.intervals, self.layout
         tau = radau_scheme(d)[0]
         x_end = self._final_state(statics)
@@ -553,6 +568,41 @@ class ReachProblem:
             U = np.zeros((n, N))
         return Z, ZC, AC, U, duration
 
+    def plan_guess(self, planner, plan):
+        """The set-point form's initial guess from the quasi-static plan `plan` of
+        `planner` (a QuasiStaticReach of the same intervals and degree): its q and p at
+        every Radau point, qd and accelerations the derivatives of a cubic spline through
+        its q (at rest at both ends), its set points. The plan is effort-optimal on the slow
+        mechanics, so only the inertial part of the Euler-Lagrange residual (Seed Eq. 6.24)
+        is left to correct: from it IPOPT converges where the blend of blend_guess leaves
+        it wandering through restoration phases (docs/design/optimize.md, Sixth pass)."""
+        times, q, p = planner.point_values(plan)
+        spline = CubicSpline(times, q, axis=0, bc_type="clamped")
+        velocity, acceleration = spline(times, 1), spline(times, 2)
+        velocity[-1] = acceleration[-1] = 0.0
+        states = np.hstack([q, velocity, p]) / self.scales
+        d = self.degree
+        Z = np.column_stack([states[0], *states[d::d]])
+        return (Z, states[1:].T, acceleration[1:].T / SCALE_A, plan.commands.T / SCALE_P,
+                plan.time[-1])
+
+    def _quasi_static_plan(self, target, x0):
+        """The quasi-static plan of the target's tip and duration from x0; None when it does
+        not converge."""
+        try:
+            return self._planner.solve(ReachTarget(target.tip, target.duration), x0)
+        except NoSolutionError:
+            return None
+
+    def _cold_start(self, x0, statics, target, guess):
+        """(the packed initial guess of a cold solve, the seconds of its quasi-static plan):
+        with guess "quasi-static" from the quasi-static plan (plan_guess), with "blend", and
+        when that plan does not converge, from the blend (blend_guess)."""
+        plan = None if guess == "blend" else self._quasi_static_plan(target, x0)
+        if plan is None:
+            return self._pack(*self.blend_guess(x0, statics, target.duration)), 0.0
+        return self._pack(*self.plan_guess(self._planner, plan)), plan.solve_seconds
+
     def _parameters(self, target):
         n_sections = self.plant.model.description.n_sections
         axis = np.zeros(3) if target.tip_axis is None else np.asarray(target.tip_axis)
@@ -581,6 +631,7 @@ class ReachProblem:
                 objective=self.objective, air_budget=self.air_budget,
                 with_orientation=self.with_orientation, with_angles=self.with_angles,
                 waypoints=self.n_waypoints, hessian="coupled", compiled=self.compiled,
+                guess="blend",
                 progress=None if self.progress is None else
                 (lambda iterations: self.progress(self._continued_from + iterations)))
         return self._coupled
@@ -590,24 +641,58 @@ class ReachProblem:
 
         warm: a previous OptimalTrajectory of this problem; its primal and dual solution
         start IPOPT with a small barrier parameter, so a nearby target takes few iterations.
-        A cold solve with the static Hessian that reaches IPOPT's iteration limit continues
-        from its last iterate with the coupled Hessian (iterations and seconds are the sums,
-        and `progress` counts on).
-        Raises NoSolutionError, with the nearest reachable pose, for an unreachable target,
-        and KeyboardInterrupt again when Ctrl-C stopped IPOPT (CasADi catches it inside).
+        A cold solve starts from the problem's guess (GUESSES); one with the static Hessian
+        that reaches IPOPT's iteration limit continues from its last iterate with the
+        coupled Hessian, and if that fails too, the quasi-static plan's solve starts again
+        from the blend (iterations and seconds are the sums, and `progress` counts on).
+        Raises NoSolutionError, with the nearest reachable pose, for an unreachable target
+        or a reach no start converges on, and KeyboardInterrupt again when Ctrl-C stopped
+        IPOPT (CasADi catches it inside).
         """
         if not isinstance(target, ReachTarget):
             raise InputError("target", target, "a ReachTarget")
         if len(target.waypoints) != self.n_waypoints:
             raise InputError("target.waypoints", len(target.waypoints),
                              f"{self.n_waypoints} waypoints, as the problem was built")
-        plant, n, N, d = self.plant, self.n, self.intervals, self.degree
         if x0 is None:
-            x0 = plant.hanging_state()[:self.layout.size]      # set points: no spools
+            x0 = self.plant.hanging_state()[:self.layout.size]      # set points: no spools
         x0 = np.asarray(x0, dtype=float)
         if x0.size != self.scales.size:
             raise InputError("x0", x0.size, f"{self.scales.size} states")
-        statics = inverse_statics(plant.model, tip=target.tip, payload=plant.payload)
+        statics = inverse_statics(self.plant.model, tip=target.tip, payload=self.plant.payload)
+        if warm is not None and warm.solution is not None:
+            trajectory, stats = self._solve_from(target, x0, statics, warm=warm)
+            if not trajectory.success:
+                raise not_converged(trajectory, stats, statics)
+            return trajectory
+        guesses = ("quasi-static", "blend") if self.guess == "quasi-static" else ("blend",)
+        iterations, seconds = 0, 0.0
+        for guess in guesses:
+            start, planned = self._cold_start(x0, statics, target, guess)
+            trajectory, stats = self._solve_from(target, x0, statics, start=start)
+            if (not trajectory.success and self.hessian == "static"
+                    and stats["return_status"] == "Maximum_Iterations_Exceeded"):
+                self._continued_from = iterations + trajectory.iterations
+                continuation = self._continuation()
+                continued, stats = continuation._solve_from(target, x0, statics,
+                                                            warm=trajectory)
+                trajectory = replace(
+                    continued, iterations=trajectory.iterations + continued.iterations,
+                    solve_seconds=trajectory.solve_seconds + continued.solve_seconds)
+            iterations += trajectory.iterations
+            seconds += trajectory.solve_seconds + planned
+            self._continued_from = iterations
+            if trajectory.success:
+                break
+        trajectory = replace(trajectory, iterations=iterations, solve_seconds=seconds)
+        if not trajectory.success:
+            raise not_converged(trajectory, stats, statics)
+        return trajectory
+
+    def _solve_from(self, target, x0, statics, start=None, warm=None):
+        """(OptimalTrajectory, IPOPT's stats) of one IPOPT call from the packed start or
+        from `warm`'s solution (ReachProblem.solve has checked the arguments)."""
+        plant, n, N, d = self.plant, self.n, self.intervals, self.degree
         lower, upper = self._node_bounds()
         lbZ, ubZ = np.tile(lower[:, None], (1, N + 1)), np.tile(upper[:, None], (1, N + 1))
         lbZ[:, 0] = ubZ[:, 0] = x0 / self.scales
@@ -617,9 +702,7 @@ class ReachProblem:
         ubx = self._pack(ubZ, np.tile(upper[:, None], (1, N * d)), np.full((n, N * d), np.inf),
                          np.full((n, N), u_high), 5.0 * target.duration)
         p = self._parameters(target)
-        result, stats, seconds = solve_nlp(
-            self, "reach", lbx, ubx, p, warm,
-            lambda: self._pack(*self.initial_guess(x0, statics, target.duration)))
+        result, stats, seconds = solve_nlp(self, "reach", lbx, ubx, p, warm, lambda: start)
         Z, _, _, U, T = self._unpack(np.asarray(result["x"]).ravel())
         states = (Z * self.scales[:, None]).T
         tips = np.array([np.asarray(plant.model.tip_position(x[self.layout.q])).ravel()
@@ -631,12 +714,4 @@ class ReachProblem:
             iterations=int(stats["iter_count"]), solve_seconds=seconds,
             air_mass=float(self.air(result["x"], p)), statics=statics,
             solution={k: np.asarray(result[k]).ravel() for k in ("x", "lam_x", "lam_g")})
-        if (not trajectory.success and warm is None and self.hessian == "static"
-                and stats["return_status"] == "Maximum_Iterations_Exceeded"):
-            self._continued_from = trajectory.iterations
-            continued = self._continuation().solve(target, x0, warm=trajectory)
-            return replace(continued, iterations=trajectory.iterations + continued.iterations,
-                           solve_seconds=trajectory.solve_seconds + continued.solve_seconds)
-        if not trajectory.success:
-            raise not_converged(trajectory, stats, statics)
-        return trajectory
+        return trajectory, stats

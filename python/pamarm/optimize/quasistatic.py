@@ -298,6 +298,20 @@ class QuasiStaticReach:
             raise not_converged(trajectory, stats, statics)
         return trajectory
 
+    def point_values(self, trajectory):
+        """(times s, q m, p absolute Pa) of a solved plan at its start and at every Radau
+        point in time order (an interval's last point is its end node): what the plan
+        computes, before any reduction to the nodes (the collocation NLP's initial guess)."""
+        Q, PP, _ = self._unpack(trajectory.solution["x"])
+        tau = radau_scheme(self.degree)[0]
+        h = trajectory.time[-1] / self.intervals
+        times = np.concatenate([[0.0], [(k + tau[j]) * h for k in range(self.intervals)
+                                        for j in range(1, self.degree + 1)]])
+        start = trajectory.states[0]
+        q = np.vstack([start[self.layout.q], (Q * SCALE_Q).T])
+        p = np.vstack([start[self.layout.p], (PP * SCALE_P).T])
+        return times, q, p
+
     def _states(self, x, x0):
         """[q; qd; p] at the nodes (the start x0's q and p, then each interval's end);
         qd = -r(q, p) / D, the slow mechanics' rate (zero when undamped)."""

@@ -136,6 +136,14 @@ def test_warm_start_of_a_nearby_target_takes_fewer_iterations(problem, reach):
     assert np.allclose(warm.states[-1], cold.states[-1], rtol=1e-6, atol=1e-6)
 
 
+def test_progress_counts_the_iterations_of_a_cold_solve(plant, hanging_tip):
+    calls = []
+    problem = ReachProblem(plant, INTERVALS, DEGREE, compiled=False, progress=calls.append)
+    trajectory = problem.solve(ReachTarget(tuple(hanging_tip + [0.03, 0.01, -0.01]), 2.0))
+    assert calls[0] == 0 and calls == sorted(calls)
+    assert trajectory.iterations - 10 < calls[-1] <= trajectory.iterations
+
+
 def test_unreachable_target_names_the_nearest_reachable_pose(problem, hanging_tip):
     with pytest.raises(NoSolutionError, match="nearest"):
         problem.solve(ReachTarget(tuple(hanging_tip + [0.5, 0.0, 0.0])))

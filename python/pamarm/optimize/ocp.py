@@ -448,7 +448,10 @@ class ReachProblem:
         self._options = dict(_IPOPT, jac_g=assembled_jacobian(
             "reach", self.derivatives, self.n, K, x, p, g, g_other, W, residual_row,
             self._point_column))
-        self._counter = iteration_counter(self.progress, self._nlp, self._options)
+        self._counter = iteration_counter(
+            None if self.progress is None else
+            (lambda iterations: self.progress(self._continued_from + iterations)),
+            self._nlp, self._options)
         if self.hessian == "limited-memory":
             self._options["ipopt.hessian_approximation"] = "limited-memory"
         else:
@@ -660,6 +663,7 @@ class ReachProblem:
         if x0.size != self.scales.size:
             raise InputError("x0", x0.size, f"{self.scales.size} states")
         statics = inverse_statics(self.plant.model, tip=target.tip, payload=self.plant.payload)
+        self._continued_from = 0                     # `progress` counts this solve's starts
         if warm is not None and warm.solution is not None:
             trajectory, stats = self._solve_from(target, x0, statics, warm=warm)
             if not trajectory.success:

@@ -5,9 +5,11 @@ import pytest
 from scipy.optimize import brentq
 
 from pamarm.arm import default_arm
+from pamarm.arm.build import ArmBuild
 from pamarm.arm.dynamics import ArmModel
 from pamarm.arm.experiments import bending_experiment, pressure_for_angle
 from pamarm.arm.kinematics import chain, payload_position
+from pamarm.arm.workspace import spread_targets
 from pamarm.arm.statics import (P_MAX_GAUGE, SEED_MOMENT_THRESHOLD, forward_statics,
                                 inverse_statics, load_moment, proximal_correction,
                                 single_pam_inverse, static_balance)
@@ -101,6 +103,21 @@ def test_inverse_statics_to_a_tip_position(three):
     assert np.all(inverse.pressures >= -1e-6) and np.all(inverse.pressures <= P_MAX_GAUGE)
     # the minimum-pressure solution needs no more total pressure than the forward one
     assert inverse.pressures.sum() <= forward.pressures.sum() + 1.0
+
+
+def test_every_equilibrium_of_the_seed_physics_arm_is_reached_by_inverse_statics():
+    """Tips of forward statics (random pressures, pamarm.arm.workspace.spread_targets) on the
+    default build's seed physics (slack PAMs, ossicle contact) are reachable by definition:
+    inverse statics returns an equilibrium at each tip, including those (#2, #16 of the
+    spread) where its minimum-pressure solve stalls from the hanging start."""
+    model = ArmBuild().model()
+    balance = static_balance(model)
+    for kind, tip in [spread_targets(model, 17)[k] for k in (2, 16)]:
+        solution = inverse_statics(model, tip=tip)
+        assert np.max(np.abs(solution.tip - tip)) < 1e-6, kind
+        residual = balance._evaluate_residual(solution.q, solution.pressures, 0.0)
+        assert np.max(np.abs(residual)) <= 1e3 * balance.tolerance, kind
+        assert np.all((solution.pressures >= 0.0) & (solution.pressures <= P_MAX_GAUGE))
 
 
 @pytest.fixture(scope="module")

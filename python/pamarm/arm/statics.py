@@ -420,7 +420,9 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0) -> St
     """Minimum-pressure gauge pressures (0..621 kPa) that hold a target pose in equilibrium.
 
     Target: bending angle theta and plane phi per section (rad), or a tip position (m).
-    Minimizes sum P^2 subject to dV/dq = Q(q, P) (Seed Eq. 6.24 at rest) and the pose.
+    Minimizes sum P subject to dV/dq = Q(q, P) (Seed Eq. 6.24 at rest) and the pose; where
+    that solve stalls but the least-squares pose is the target, it restarts there (and
+    returns that equilibrium if the restart stalls too).
     Raises NoSolutionError with the nearest reachable pose when the target is out of reach.
     """
     description = model.description
@@ -446,13 +448,27 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0) -> St
         q0 = q0 + np.repeat([np.mean(section) for section in
                              np.reshape(hanging, (-1, PAMS_PER_SECTION))], PAMS_PER_SECTION)
     p0 = np.full(model.n_q, 0.1)
-    q, P, success = problem.solve(target, payload, q0, p0, 1.0)
     balance = problem.balance
-    residual = float(np.max(np.abs(balance._evaluate_residual(q, P, payload))))
-    pose_error = float(np.max(np.abs(np.asarray(problem.pose(q)).ravel() - target)))
-    if success and residual <= 1e3 * balance.tolerance and pose_error < 1e-6:
-        return balance.solution(q, P, payload, True, 0, residual)
+
+    def holding(q, P, success=True):
+        """The solution if (q, P) is an equilibrium at the target pose, else None."""
+        residual = float(np.max(np.abs(balance._evaluate_residual(q, P, payload))))
+        pose_error = float(np.max(np.abs(np.asarray(problem.pose(q)).ravel() - target)))
+        if success and residual <= 1e3 * balance.tolerance and pose_error < 1e-6:
+            return balance.solution(q, P, payload, True, 0, residual)
+        return None
+
+    q, P, success = problem.solve(target, payload, q0, p0, 1.0)
+    solution = holding(q, P, success)
+    if solution is not None:
+        return solution
     q_near, P_near, _ = problem.solve(target, payload, q, P / P_MAX_GAUGE, 0.0)
+    if holding(q_near, P_near) is not None:
+        # The least-squares pose is the target: reachable, and the minimum-pressure solve
+        # restarted at that equilibrium (with slack PAMs the hanging start can stall), or
+        # that equilibrium itself when the restart stalls too.
+        q_min, P_min, success = problem.solve(target, payload, q_near, P_near / P_MAX_GAUGE, 1.0)
+        return holding(q_min, P_min, success) or holding(q_near, P_near)
     near = balance.solution(q_near, P_near, payload, True, 0,
                             float(np.max(np.abs(balance._evaluate_residual(q_near, P_near,
                                                                            payload)))))

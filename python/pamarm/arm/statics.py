@@ -450,9 +450,12 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0) -> St
     p0 = np.full(model.n_q, 0.1)
     balance = problem.balance
 
+    def residual_of(q, P):
+        return float(np.max(np.abs(balance._evaluate_residual(q, P, payload))))
+
     def holding(q, P, success=True):
         """The solution if (q, P) is an equilibrium at the target pose, else None."""
-        residual = float(np.max(np.abs(balance._evaluate_residual(q, P, payload))))
+        residual = residual_of(q, P)
         pose_error = float(np.max(np.abs(np.asarray(problem.pose(q)).ravel() - target)))
         if success and residual <= 1e3 * balance.tolerance and pose_error < 1e-6:
             return balance.solution(q, P, payload, True, 0, residual)
@@ -469,9 +472,7 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0) -> St
         # that equilibrium itself when the restart stalls too.
         q_min, P_min, success = problem.solve(target, payload, q_near, P_near / P_MAX_GAUGE, 1.0)
         return holding(q_min, P_min, success) or holding(q_near, P_near)
-    near = balance.solution(q_near, P_near, payload, True, 0,
-                            float(np.max(np.abs(balance._evaluate_residual(q_near, P_near,
-                                                                           payload)))))
+    near = balance.solution(q_near, P_near, payload, True, 0, residual_of(q_near, P_near))
     if kind == "tip":
         wanted = f"tip={np.round(target, 4).tolist()} m"
         nearest = f"tip={np.round(near.tip, 4).tolist()} m"

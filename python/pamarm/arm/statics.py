@@ -355,7 +355,8 @@ def _pressure_for_balance(balance, q, P, payload, index):
 
 
 class _InverseProblem:
-    """IPOPT problem: equilibrium + pose constraints, minimum sum of squared pressures."""
+    """IPOPT problem: equilibrium + pose constraints, minimum sum of the pressures (weight 1)
+    or the least-squares pose (weight 0)."""
 
     def __init__(self, model, target_kind):
         balance = static_balance(model)
@@ -381,6 +382,7 @@ class _InverseProblem:
         self.pose = ca.Function("pose", [q], [pose])
         self.n_q, self.n_g = n, n + size
         self.balance = balance
+        self.iterations = 0                                  # IPOPT iterations, all solves
 
     @staticmethod
     def _pose(model, q, target_kind):
@@ -403,7 +405,9 @@ class _InverseProblem:
                              lbg=0.0, ubg=0.0)
         x = np.asarray(result["x"]).ravel()
         pressures = np.clip(x[self.n_q:], 0.0, 1.0) * P_MAX_GAUGE   # undo IPOPT's bound relaxation
-        return x[:self.n_q], pressures, self.solver.stats()["success"]
+        stats = self.solver.stats()
+        self.iterations += int(stats["iter_count"])
+        return x[:self.n_q], pressures, stats["success"]
 
 
 _INVERSE = weakref.WeakKeyDictionary()
@@ -416,13 +420,16 @@ def _inverse_problem(model, kind) -> _InverseProblem:
     return problems[kind]
 
 
-def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0) -> StaticSolution:
+def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
+                    start: StaticSolution | None = None) -> StaticSolution:
     """Minimum-pressure gauge pressures (0..621 kPa) that hold a target pose in equilibrium.
 
     Target: bending angle theta and plane phi per section (rad), or a tip position (m).
-    Minimizes sum P subject to dV/dq = Q(q, P) (Seed Eq. 6.24 at rest) and the pose; where
+    Minimizes sum P subject to dV/dq = Q(q, P) (Seed Eq. 6.24 at rest) and the pose, from
+    `start` (an equilibrium near the target: a warm start) or else the hanging arm; where
     that solve stalls but the least-squares pose is the target, it restarts there (and
-    returns that equilibrium if the restart stalls too).
+    returns that equilibrium if the restart stalls too). The solution's `iterations` are
+    IPOPT's, over all solves.
     Raises NoSolutionError with the nearest reachable pose when the target is out of reach.
     """
     description = model.description
@@ -448,7 +455,13 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0) -> St
         q0 = q0 + np.repeat([np.mean(section) for section in
                              np.reshape(hanging, (-1, PAMS_PER_SECTION))], PAMS_PER_SECTION)
     p0 = np.full(model.n_q, 0.1)
+    if start is not None:
+        if not isinstance(start, StaticSolution) or np.size(start.q) != model.n_q:
+            raise InputError("start", type(start).__name__, f"a StaticSolution of this arm "
+                                                            f"({model.n_q} coordinates)")
+        q0, p0 = np.asarray(start.q, dtype=float), np.asarray(start.pressures) / P_MAX_GAUGE
     balance = problem.balance
+    problem.iterations = 0
 
     def residual_of(q, P):
         return float(np.max(np.abs(balance._evaluate_residual(q, P, payload))))
@@ -458,7 +471,7 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0) -> St
         residual = residual_of(q, P)
         pose_error = float(np.max(np.abs(np.asarray(problem.pose(q)).ravel() - target)))
         if success and residual <= 1e3 * balance.tolerance and pose_error < 1e-6:
-            return balance.solution(q, P, payload, True, 0, residual)
+            return balance.solution(q, P, payload, True, problem.iterations, residual)
         return None
 
     q, P, success = problem.solve(target, payload, q0, p0, 1.0)

@@ -21,10 +21,10 @@ from .inversion import PressureInversion
 from .linearize import Equilibrium, PayloadPlant, equilibrium, linearize, pam_labels, state_names
 from .mpc import MpcSettings, RtiMpc
 from .simulation import closed_loop
-from .targets import CircleTarget
+from .targets import CircleTarget, PlannedPath
 
 __all__ = ["COMMAND_LIMIT", "CascadeDesign", "CascadeLoop", "CircleTarget", "Feedforward",
-           "ModelFollowingLoop", "MpcBlock", "MpcSettings", "PressureInversion", "RtiMpc",
+           "ModelFollowingLoop", "MpcBlock", "MpcSettings", "PlannedPath", "PressureInversion", "RtiMpc",
            "TipCascade", "TrackingCascade",
            "cascade_loop", "cascade_report", "design_cascade", "ControllerBlock", "Equilibrium", "LqrDesign", "PayloadPlant", "PidGains",
            "PressurePid", "TipLqr", "closed_loop", "design_lqr", "equilibrium", "linearize",

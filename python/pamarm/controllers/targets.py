@@ -40,3 +40,39 @@ class CircleTarget:
     def position(self, time: float) -> np.ndarray:
         """The target (3,) in m at one time (s)."""
         return self.positions([time])[0]
+
+
+class PlannedPath:
+    """The tip path of a plan (an optimal reach, pamarm.optimize): the planned tip positions
+    at the plan's node times, linear between nodes, held before the first node and after the
+    last one (the plan ends at rest)."""
+
+    def __init__(self, times, tips):
+        times = np.asarray(times, dtype=float)
+        tips = np.asarray(tips, dtype=float)
+        if times.ndim != 1 or times.size < 2 or not np.all(np.isfinite(times)) \
+                or np.any(np.diff(times) <= 0.0):
+            raise InputError("times", np.round(times, 6).tolist()[:5],
+                             "at least two finite node times, increasing (s)")
+        if tips.shape != (times.size, 3) or not np.all(np.isfinite(tips)):
+            raise InputError("tips", list(tips.shape), f"({times.size}, 3) finite positions (m)")
+        self.times, self.tips = times, tips
+
+    @classmethod
+    def from_frame(cls, frame) -> "PlannedPath":
+        """The path of a plan frame (OptimalTrajectory.to_frame, optimize.concatenate, or
+        the plan CSV a scenario's optimization writes): columns time, tip.x, tip.y, tip.z."""
+        columns = ["time", "tip.x", "tip.y", "tip.z"]
+        missing = [c for c in columns if c not in frame.columns]
+        if missing:
+            raise InputError("plan", missing[0], f"a plan with the columns {columns}")
+        return cls(frame["time"].to_numpy(dtype=float), frame[columns[1:]].to_numpy(dtype=float))
+
+    def positions(self, times) -> np.ndarray:
+        """Planned tip positions (len(times), 3) in m at the given times (s)."""
+        times = np.asarray(times, dtype=float)
+        return np.column_stack([np.interp(times, self.times, self.tips[:, k]) for k in range(3)])
+
+    def position(self, time: float) -> np.ndarray:
+        """The planned tip (3,) in m at one time (s)."""
+        return self.positions([time])[0]

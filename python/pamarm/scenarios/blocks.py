@@ -9,7 +9,7 @@ from ..cosim.blocks import Constant, Pid, Ramp, StateFeedback, Step, Sum, Table
 from ..errors import InputError, require_finite, require_integer
 from ..units import P_ATM, quantity
 from .plant import scenario_plant
-from .spec import BlockSpec, Scenario, block_value
+from .spec import OPTIMAL_PLAYBACK, BlockSpec, Scenario, block_value
 
 
 def read_table(path):
@@ -100,20 +100,38 @@ def pressure_loop_block(scenario: Scenario, name: str, options: dict, step: floa
 
 
 def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: float = 0.05):
-    """The mpc block's settings (pamarm.controllers.mpc.MpcSettings), its target
-    (CircleTarget), the time its tracking error is counted from (default: one lap) and its
-    sample in master steps, validated without the plant (scenarios.checks refuses bad options
-    before any work); errors name blocks.<name>.<key>. time_constant: the default of the
-    pressure loop's time constant (the plant's, as the pressure_loop block's default)."""
-    from ..controllers.mpc import MpcSettings
-    from ..controllers.targets import CircleTarget
-
+    """The mpc block's settings (pamarm.controllers.mpc.MpcSettings), its target (a
+    CircleTarget, or the PlannedPath of its plan; None while the plan is "@optimal", not yet
+    solved), the time its tracking error is counted from (default: one lap of a circle, the
+    start of a plan) and its sample in master steps, validated without the plant
+    (scenarios.checks refuses bad options before any work); errors name
+    blocks.<name>.<key>. time_constant: the default of the pressure loop's time constant
+    (the plant's, as the pressure_loop block's default)."""
     def field(key):
         return f"blocks.{name}.{key}"
 
-    def value(key, unit, default):
-        return quantity(options.get(key, default), unit, field(key))
+    target = _mpc_target(options, field)
+    settings, multiple = _mpc_settings(scenario, options, field, time_constant)
+    default_from = target.period if hasattr(target, "period") else 0.0
+    tracking_from = quantity(options.get("tracking_from", default_from), "s", field("tracking_from"))
+    if tracking_from < 0:
+        raise InputError(field("tracking_from"), options["tracking_from"], "a time >= 0 (s)")
+    return settings, target, tracking_from, multiple
 
+
+def _mpc_target(options: dict, field):
+    """The mpc block's target: its circle table, or the PlannedPath of its plan CSV (None
+    for "@optimal" before the scenario's optimization has written it)."""
+    from ..controllers.targets import CircleTarget, PlannedPath
+
+    if "plan" in options:
+        if options["plan"] == OPTIMAL_PLAYBACK:
+            return None
+        try:
+            return PlannedPath.from_frame(read_table(options["plan"]))
+        except InputError as error:
+            raise InputError(field("plan"), options["plan"],
+                             f"a plan CSV ({error.field}: {error.expected})") from None
     target = options.get("target")
     if not isinstance(target, dict) or not {"centre", "radius", "period"} <= set(target):
         raise InputError(field("target"), target,
@@ -134,6 +152,16 @@ def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: 
         if error.field.startswith("blocks."):
             raise
         raise InputError(field(f"target.{error.field}"), error.value, error.expected) from None
+    return circle
+
+
+def _mpc_settings(scenario: Scenario, options: dict, field, time_constant: float):
+    """The mpc block's MpcSettings and its sample in master steps."""
+    from ..controllers.mpc import MpcSettings
+
+    def value(key, unit, default):
+        return quantity(options.get(key, default), unit, field(key))
+
     if scenario.master["algorithm"] != "gauss-seidel":
         raise InputError("master.algorithm", scenario.master["algorithm"],
                          f"'gauss-seidel' with an mpc block (blocks.{name}: its set points act "
@@ -165,10 +193,7 @@ def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: 
         settings = MpcSettings(**keywords)
     except InputError as error:
         raise InputError(field(error.field), options.get(error.field, error.value), error.expected) from None
-    tracking_from = value("tracking_from", "s", circle.period)
-    if tracking_from < 0:
-        raise InputError(field("tracking_from"), options["tracking_from"], "a time >= 0 (s)")
-    return settings, circle, tracking_from, int(round(multiple))
+    return settings, int(round(multiple))
 
 
 def mpc_block(scenario: Scenario, name: str, options: dict):
@@ -180,9 +205,12 @@ def mpc_block(scenario: Scenario, name: str, options: dict):
     from ..controllers.mpc import RtiMpc
 
     plant = _plant(scenario, name, options)
-    settings, circle, tracking_from, multiple = mpc_parameters(scenario, name, options,
+    settings, target, tracking_from, multiple = mpc_parameters(scenario, name, options,
                                                                plant.pressure_time_constant)
-    controller = RtiMpc(plant, circle, settings)
+    if target is None:
+        raise InputError(f"blocks.{name}.plan", options["plan"],
+                         "a plan CSV (\"@optimal\" is replaced by the solved plan before the run)")
+    controller = RtiMpc(plant, target, settings)
     return MpcBlock(name, controller, multiple, tracking_from)
 
 

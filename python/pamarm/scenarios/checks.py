@@ -173,6 +173,8 @@ def check_mpc_targets(scenario: Scenario) -> None:
         if block.type != "mpc":
             continue
         _, circle, _, _ = mpc_parameters(scenario, block.name, block.options)
+        if not hasattr(circle, "period"):
+            continue              # a plan: its end is the optimization's target, checked there
         plant = scenario_plant(scenario, block.options.get("arm"), block.options.get("supply"),
                                f"blocks.{block.name}")
         times = circle.period * np.arange(MPC_TARGET_CHECKS) / MPC_TARGET_CHECKS

@@ -350,7 +350,7 @@ _BLOCK_KEYS = {
     "pressure_pid": {"n", "kp", "ki", "kd", "filter_time", "tracking_time"},
     "pressure_loop": {"arm", "supply", "time_constant", "feedback_time"},
     "tip_cascade": {"arm", "supply", "plan"},
-    "mpc": {"arm", "supply", "target", "sample_time", "horizon", "moves", "time_constant", "model",
+    "mpc": {"arm", "supply", "target", "plan", "sample_time", "horizon", "moves", "time_constant", "model",
             "tip_scale", "pressure_scale", "rate_scale", "pressure_min", "pressure_max", "step_limit",
             "estimate_time", "qp_solver", "initial_iterations", "substeps", "tracking_from"},
     "state_feedback": {"gain", "lqr", "states", "commands", "x_ref", "u_ref", "state_units", "command_units"},
@@ -377,13 +377,16 @@ def _parse_blocks(source, table):
         required = {"constant": (), "step": ("time", "final"), "ramp": ("duration", "final"),
                     "table": ("times", "values"), "csv": ("file",), "playback": ("file",),
                     "pid": ("kp",), "pressure_pid": ("n", "kp"),
-                    "pressure_loop": (), "tip_cascade": ("plan",), "mpc": ("target",),
+                    "pressure_loop": (), "tip_cascade": ("plan",), "mpc": (),
                     "state_feedback": ("states", "commands"), "sum": ("inputs",)}[kind]
         for key in required:
             if key not in spec:
                 raise ScenarioError(source, f"{prefix}.{key}", None, f"a value (required for type {kind!r})")
         if kind == "constant" and ("value" in spec) == ("values" in spec):
             raise ScenarioError(source, prefix, sorted(spec), "exactly one of 'value' or 'values'")
+        if kind == "mpc" and ("target" in spec) == ("plan" in spec):
+            raise ScenarioError(source, prefix, sorted(spec),
+                                "exactly one of 'target' (a circle) or 'plan' (a plan CSV or \"@optimal\")")
         if kind == "state_feedback" and ("gain" in spec) == ("lqr" in spec):
             raise ScenarioError(source, prefix, sorted(spec), "exactly one of 'gain' or 'lqr'")
         blocks.append(BlockSpec(name, kind, spec))
@@ -482,9 +485,10 @@ def _parse_plots(source, items):
 DEFAULT_INTERVALS = 50
 """Collocation intervals of a reach when optimization.intervals is not given."""
 
-FORMULATIONS = ("collocation", "quasi-static")
+FORMULATIONS = ("collocation", "quasi-static", "equilibrium")
 """The reach formulations of pamarm.optimize (optimize.FORMULATIONS): Radau collocation on
-the full plant, or the plan on the arm's slow mechanics (docs/optimize.md)."""
+the full plant, the plan on the arm's slow mechanics, or the plan through equilibria that
+an mpc block tracks (docs/optimize.md)."""
 
 DEFAULT_FORMULATION = "collocation"
 """What benchmarks/bench_optimize.py picks for the 2 s reaches (docs/optimize.md)."""

@@ -40,7 +40,7 @@ OPTIMAL = ["reach_target", "reach_and_hold"]
 """Shipped scenarios that export after their OCP solve (a playback or plan of "@optimal"):
 the slow tests at the end."""
 
-REFUSED = {"mpc_track": "blocks.mpc='mpc'"}
+REFUSED = {"mpc_track": "blocks.mpc='mpc'", "reach_tracked": "blocks.mpc='mpc'"}
 """Shipped scenarios with a block whose law has no FMU form, and how the refusal names it."""
 
 

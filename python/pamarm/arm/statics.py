@@ -57,6 +57,8 @@ class StaticSolution:
     phi: np.ndarray = field(default=None)
     h: np.ndarray = field(default=None)
     tip: np.ndarray = field(default=None)
+    multipliers: tuple = field(default=None, repr=False)
+    """The inverse statics' IPOPT multipliers (lam_x, lam_g), its warm start."""
 
 
 class StaticBalance:
@@ -79,6 +81,7 @@ class StaticBalance:
         typical = max(1.0, float(np.max(np.abs(self._evaluate_residual(
             np.zeros(n), np.full(n, P_MAX_GAUGE), 0.0)))))
         self.tolerance = _TOLERANCE * typical
+        self._native = None
 
     def _q_bounds(self):
         """Length changes that keep every PAM inside its braid's geometric range.
@@ -99,8 +102,25 @@ class StaticBalance:
     def _evaluate_residual(self, q, P, m):
         return np.asarray(self.residual(q, P, m)).ravel()
 
+    def compile(self) -> "StaticBalance":
+        """Evaluate the residual and its Jacobian from their generated C from now on
+        (pamarm.native, compiled once and cached by content): several times faster than
+        CasADi's virtual machine called from Python, for the many Newton solves of a
+        planned path (pamarm.optimize.equilibrium)."""
+        if self._native is None:
+            from ..native import NativeFunction
+
+            q, P, m = ca.SX.sym("q", self.n_q), ca.SX.sym("P", self.n_q), ca.SX.sym("m")
+            r, K = self.balance(q, P, m)
+            self._native = NativeFunction(ca.Function("static_balance_dense", [q, P, m],
+                                                      [ca.densify(r), ca.densify(K)]), "statics")
+        return self
+
     def evaluate(self, q, P, m):
         """(residual, Jacobian) as numpy arrays."""
+        if self._native is not None:
+            r, K = self._native(q, P, m)
+            return r.ravel(), K
         r, K = self.balance(q, P, m)
         return np.asarray(r).ravel(), np.asarray(K)
 
@@ -376,13 +396,13 @@ class _InverseProblem:
         options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                    "show_eval_warnings": False,
                    "ipopt.tol": 1e-10, "ipopt.max_iter": 300}
-        self.solver = ca.nlpsol("inverse_statics", "ipopt",
-                                {"x": ca.vertcat(q, p), "p": ca.vertcat(m, weight, target),
-                                 "f": objective, "g": g}, options)
+        nlp = {"x": ca.vertcat(q, p), "p": ca.vertcat(m, weight, target), "f": objective, "g": g}
+        self.solver = ca.nlpsol("inverse_statics", "ipopt", nlp, options)
+        self.warm_solver = ca.nlpsol("inverse_statics_warm", "ipopt", nlp, dict(options, **_WARM_IPOPT))
         self.pose = ca.Function("pose", [q], [pose])
         self.n_q, self.n_g = n, n + size
         self.balance = balance
-        self.iterations = 0                                  # IPOPT iterations, all solves
+        self.iterations, self.multipliers = 0, None     # IPOPT iterations of all solves
 
     @staticmethod
     def _pose(model, q, target_kind):
@@ -396,21 +416,36 @@ class _InverseProblem:
             rows += [bx, by]
         return rows
 
-    def solve(self, target, payload, q0, p0, weight):
+    def solve(self, target, payload, q0, p0, weight, multipliers=None):
+        """(q, P gauge, success) from (q0, p0 = P / P_MAX_GAUGE), warm-started with
+        `multipliers` (lam_x, lam_g of an earlier minimum-pressure solve) when given; the
+        last minimum-pressure solve's multipliers are kept in self.multipliers."""
         lower, upper = self.balance.q_bounds
-        result = self.solver(x0=np.concatenate([q0, p0]),
-                             p=np.concatenate([[payload, weight], target]),
-                             lbx=np.concatenate([lower, np.zeros(self.n_q)]),
-                             ubx=np.concatenate([upper, np.ones(self.n_q)]),
-                             lbg=0.0, ubg=0.0)
+        arguments = dict(x0=np.concatenate([q0, p0]), p=np.concatenate([[payload, weight], target]),
+                         lbx=np.concatenate([lower, np.zeros(self.n_q)]),
+                         ubx=np.concatenate([upper, np.ones(self.n_q)]), lbg=0.0, ubg=0.0)
+        solver = self.solver
+        if multipliers is not None:
+            arguments.update(lam_x0=multipliers[0], lam_g0=multipliers[1])
+            solver = self.warm_solver
+        result = solver(**arguments)
         x = np.asarray(result["x"]).ravel()
         pressures = np.clip(x[self.n_q:], 0.0, 1.0) * P_MAX_GAUGE   # undo IPOPT's bound relaxation
-        stats = self.solver.stats()
+        stats = solver.stats()
         self.iterations += int(stats["iter_count"])
+        if weight == 1.0:
+            self.multipliers = (np.asarray(result["lam_x"]).ravel(),
+                                np.asarray(result["lam_g"]).ravel())
         return x[:self.n_q], pressures, stats["success"]
 
 
 _INVERSE = weakref.WeakKeyDictionary()
+
+_WARM_IPOPT = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
+               "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9,
+               "ipopt.warm_start_slack_bound_push": 1e-9}
+"""IPOPT from a nearby solution and its multipliers: a small barrier parameter and bound
+pushes, so that the start is not pushed into the interior."""
 
 
 def _inverse_problem(model, kind) -> _InverseProblem:
@@ -426,10 +461,10 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
 
     Target: bending angle theta and plane phi per section (rad), or a tip position (m).
     Minimizes sum P subject to dV/dq = Q(q, P) (Seed Eq. 6.24 at rest) and the pose, from
-    `start` (an equilibrium near the target: a warm start) or else the hanging arm; where
-    that solve stalls but the least-squares pose is the target, it restarts there (and
-    returns that equilibrium if the restart stalls too). The solution's `iterations` are
-    IPOPT's, over all solves.
+    the hanging arm, or warm-started from `start` (an earlier solution of this arm and kind
+    of target: its q, pressures and IPOPT multipliers); where that solve stalls but the
+    least-squares pose is the target, it restarts there (and returns that equilibrium if
+    the restart stalls too). The solution's `iterations` are IPOPT's over all solves.
     Raises NoSolutionError with the nearest reachable pose when the target is out of reach.
     """
     description = model.description
@@ -454,12 +489,13 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
     else:
         q0 = q0 + np.repeat([np.mean(section) for section in
                              np.reshape(hanging, (-1, PAMS_PER_SECTION))], PAMS_PER_SECTION)
-    p0 = np.full(model.n_q, 0.1)
+    p0, multipliers = np.full(model.n_q, 0.1), None
     if start is not None:
         if not isinstance(start, StaticSolution) or np.size(start.q) != model.n_q:
             raise InputError("start", type(start).__name__, f"a StaticSolution of this arm "
                                                             f"({model.n_q} coordinates)")
         q0, p0 = np.asarray(start.q, dtype=float), np.asarray(start.pressures) / P_MAX_GAUGE
+        multipliers = start.multipliers
     balance = problem.balance
     problem.iterations = 0
 
@@ -471,10 +507,11 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
         residual = residual_of(q, P)
         pose_error = float(np.max(np.abs(np.asarray(problem.pose(q)).ravel() - target)))
         if success and residual <= 1e3 * balance.tolerance and pose_error < 1e-6:
-            return balance.solution(q, P, payload, True, problem.iterations, residual)
+            return replace(balance.solution(q, P, payload, True, problem.iterations, residual),
+                           multipliers=problem.multipliers)
         return None
 
-    q, P, success = problem.solve(target, payload, q0, p0, 1.0)
+    q, P, success = problem.solve(target, payload, q0, p0, 1.0, multipliers)
     solution = holding(q, P, success)
     if solution is not None:
         return solution

@@ -72,7 +72,7 @@ class EquilibriumReach:
             raise InputError("plant", type(plant).__name__, "an ActuatedArm")
         self.intervals = require_integer("intervals", intervals, 2)
         self.plant, self.n, self.layout = plant, plant.n, plant.setpoint_layout
-        self.balance = static_balance(plant.model)
+        self.balance = static_balance(plant.model).compile()
 
     def solve(self, target: ReachTarget, x0=None, warm=None) -> OptimalTrajectory:
         """Plan a ReachTarget (tip and duration; no orientation, angles or waypoints) from x0

@@ -111,7 +111,7 @@ def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: 
         return f"blocks.{name}.{key}"
 
     target = _mpc_target(options, field)
-    settings, multiple = _mpc_settings(scenario, options, field, time_constant)
+    settings, multiple = _mpc_settings(scenario, name, options, time_constant)
     default_from = target.period if hasattr(target, "period") else 0.0
     tracking_from = quantity(options.get("tracking_from", default_from), "s", field("tracking_from"))
     if tracking_from < 0:
@@ -155,9 +155,12 @@ def _mpc_target(options: dict, field):
     return circle
 
 
-def _mpc_settings(scenario: Scenario, options: dict, field, time_constant: float):
+def _mpc_settings(scenario: Scenario, name: str, options: dict, time_constant: float):
     """The mpc block's MpcSettings and its sample in master steps."""
     from ..controllers.mpc import MpcSettings
+
+    def field(key):
+        return f"blocks.{name}.{key}"
 
     def value(key, unit, default):
         return quantity(options.get(key, default), unit, field(key))

@@ -3,6 +3,9 @@ convergence, cold solve median and max, warm (targets moved 5 mm) median, and th
 played on the full dynamic plant (CVODES on ActuatedArm.setpoint_ode of the arm FMU's
 ArmBuild, set points held per interval, then held 1 s as in scenarios/reach_target.toml):
 tip at the end of the hold ("rest") and along the path against the plan, median and max.
+The equilibrium plan (no inertia) is played as scenarios/reach_tracked.toml plays it: its
+tip path tracked by the NMPC with that scenario's mpc settings (controllers.simulation.
+track_plan, on the same plant); its open-loop playback is printed beside it.
 The targets (pamarm.arm.workspace.spread_targets, fixed seed) are equilibria of random pressures on the FMU's arm, so all are
 reachable: near the hanging tip, mid, large, the far side (proximal and distal sections
 bent against each other) and the boundary (a PAM at 621 kPa).
@@ -11,13 +14,14 @@ Also (collocation only, the bench reach and five reaches of earlier passes): sol
 IPOPT iterations vs intervals, the Hessian and degree levers, the re-integration error of
 each degree, and inverse statics per pose.
 
-Run: .venv/bin/python benchmarks/bench_optimize.py [--formulation collocation quasi-static]
+Run: .venv/bin/python benchmarks/bench_optimize.py [--formulation equilibrium collocation quasi-static]
      [--duration 2] [--targets 20] [--intervals 20 50 100] [--degree 2] [--levers]
      [--reaches] [--accuracy]
 """
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -26,9 +30,12 @@ from pamarm.arm.description import default_arm
 from pamarm.arm.dynamics import ArmModel
 from pamarm.arm.statics import inverse_statics
 from pamarm.arm.workspace import spread_targets
+from pamarm.controllers.simulation import track_plan
 from pamarm.errors import NoSolutionError
 from pamarm.optimize import DEFAULT_DAMPING, FORMULATIONS, ReachProblem, ReachTarget
 from pamarm.plant import ActuatedArm
+from pamarm.scenarios import load_scenario
+from pamarm.scenarios.blocks import mpc_parameters
 
 OFFSET = np.array([0.03, 0.01, -0.03])
 """The reach: from the hanging tip to 3 cm sideways, 1 cm across, 3 cm up, in 2 s."""
@@ -40,6 +47,16 @@ REACHES = {"bench": OFFSET, "sideways": np.array([-0.04, 0.02, -0.02]),
            "up": np.array([0.0, -0.03, -0.04]), "near": np.array([0.01, 0.0, -0.005])}
 """Tip offsets from the hanging tip of the --reaches table (plus the main job's target):
 cold iteration counts move by tens from one reach to the next."""
+
+
+TRACKED = Path(__file__).resolve().parents[1] / "scenarios" / "reach_tracked.toml"
+
+
+def tracking_settings():
+    """The MpcSettings of reach_tracked.toml's mpc block (the plan's tracker)."""
+    scenario = load_scenario(TRACKED)
+    block = next(b for b in scenario.blocks if b.type == "mpc")
+    return mpc_parameters(scenario, block.name, block.options)[0]
 
 
 HOLD_SECONDS = 1.0
@@ -73,6 +90,7 @@ def spread(plant, formulation, duration, count):
     hanging = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
     started = time.perf_counter()
     problem = FORMULATIONS[formulation](plant, 50)
+    settings = tracking_settings() if formulation == "equilibrium" else None
     print(f"{formulation}: built in {time.perf_counter() - started:.1f} s; {count} targets, "
           f"{duration} s reaches")
     print("kind      reach_mm cold_it cold_s cold_cpu warm_it warm_s rest_mm path_mm")
@@ -89,6 +107,12 @@ def spread(plant, formulation, duration, count):
             warm = problem.solve(ReachTarget(tuple(tip + inward), duration), warm=cold)
             row.update(warm_s=time.perf_counter() - wall, warm_it=warm.iterations)
             row["rest"], row["path"] = playback_errors(plant, cold)
+            if formulation == "equilibrium":
+                row["open_rest"], row["open_path"] = row["rest"], row["path"]
+                tracked = track_plan(plant, cold, settings, HOLD_SECONDS, **PLAYBACK_TOLERANCES)
+                row.update(rest=tracked["rest"], path=tracked["path"],
+                           mpc_ms=1e3 * np.median(tracked["solve_times"]),
+                           mpc_p99_ms=1e3 * np.percentile(tracked["solve_times"], 99))
         except NoSolutionError as error:
             row["failed"] = str(error)[:100]
         rows.append(row)
@@ -97,7 +121,9 @@ def spread(plant, formulation, duration, count):
         elif "rest" in row:
             print(f"{kind:9s} {1e3 * row['reach']:8.1f} {row['cold_it']:7d} {row['cold_s']:6.2f} "
                   f"{row['cold_cpu']:8.2f} {row['warm_it']:7d} {row['warm_s']:6.3f} "
-                  f"{1e3 * row['rest']:7.3f} {1e3 * row['path']:7.2f}", flush=True)
+                  f"{1e3 * row['rest']:7.3f} {1e3 * row['path']:7.2f}"
+                  + (f"  open loop {1e3 * row['open_rest']:.2f} / {1e3 * row['open_path']:.2f} mm,"
+                     f" mpc {row['mpc_ms']:.1f} ms" if "mpc_ms" in row else ""), flush=True)
     solved = [r for r in rows if "rest" in r]
 
     def stat(key, scale=1.0):
@@ -108,7 +134,11 @@ def spread(plant, formulation, duration, count):
           f"(cold and warm); tip error max {max(r['tip_error'] for r in solved):.2g} m")
     print(f"  cold s {stat('cold_s')} (cpu {stat('cold_cpu')}); iterations {stat('cold_it')}")
     print(f"  warm s {stat('warm_s')}; iterations {stat('warm_it')}")
-    print(f"  playback rest mm {stat('rest', 1e3)}; path mm {stat('path', 1e3)}")
+    print(f"  playback rest mm {stat('rest', 1e3)}; path mm {stat('path', 1e3)}"
+          + (" (tracked by the NMPC)" if formulation == "equilibrium" else ""))
+    if formulation == "equilibrium":
+        print(f"  open loop: rest mm {stat('open_rest', 1e3)}; path mm {stat('open_path', 1e3)}")
+        print(f"  mpc step ms {stat('mpc_ms')}; 99th percentile per reach {stat('mpc_p99_ms')}")
 
 
 def reach(plant, intervals, degree, hessian, compiled=True, tip=None, problem=None):
@@ -145,7 +175,7 @@ def reintegration_error(plant, intervals, degree, tip):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--formulation", nargs="+", choices=sorted(FORMULATIONS),
-                        default=["quasi-static", "collocation"])
+                        default=["equilibrium", "quasi-static", "collocation"])
     parser.add_argument("--duration", type=float, default=2.0, help="reach duration (s)")
     parser.add_argument("--targets", type=int, default=20, help="spread targets (0: none)")
     parser.add_argument("--intervals", type=int, nargs="+", default=[],

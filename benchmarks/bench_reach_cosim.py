@@ -1,21 +1,26 @@
 """The optimal reach played in the FMU co-simulation over the spread of targets (issue 15):
-for each target a variant of scenarios/reach_target.toml (the main job: supply, nine valves,
-nine chambers, the arm; set points held per interval through the pressure_loop block),
+for each target a variant of a reach scenario (supply, nine valves, nine chambers, the arm),
 solved cold by the scenario's formulation, then co-simulated for the 2 s reach and a 1 s
-hold. Per target and as median / max over the set:
+hold:
+- scenarios/reach_target.toml (the default): the collocation plan's set points held per
+  interval through the pressure_loop block (open loop);
+- --scenario reach_tracked: the plan through equilibria, its tip path tracked by the NMPC
+  (the mpc block) on the seed's physics.
+Per target and as median / max over the set:
 - rest: the co-simulated tip at 3 s against the plan's final tip (mm),
 - path: the largest distance of the co-simulated tip from the planned tip at the plan's
   nodes (mm),
 - speed: the tip's speed at 3 s (mm/s),
-- dp: the largest and the RMS difference of the chamber pressures from the planned pressure
-  model p' = (u - p) / tau with the plan's set points held (kPa; 1 ms samples),
-- plant path: the same plan on the CasADi set-point plant (CVODES, bench_optimize's
-  playback_errors): the collocation's own error, the floor of the co-simulated path.
+- dp (open loop only): the largest and the RMS difference of the chamber pressures from the
+  planned pressure model p' = (u - p) / tau with the plan's set points held (kPa; 1 ms
+  samples),
+- plant path: the same plan on the CasADi set-point plant (CVODES: bench_optimize's
+  playback_errors, or track_plan for the tracked scenario), the floor of the co-simulated path.
 The targets are pamarm.arm.workspace.spread_targets (seed 15) on the scenario's plant, as
-benchmarks/bench_optimize.py; `--main` plays the main job's own target only.
+benchmarks/bench_optimize.py; `--main` plays the scenario's own target only.
 
 Run: .venv/bin/python benchmarks/bench_reach_cosim.py [--targets 20] [--main]
-     [--algorithm gauss-seidel|jacobi]
+     [--scenario reach_target|reach_tracked] [--algorithm gauss-seidel|jacobi]
 """
 
 import argparse
@@ -26,10 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
-from bench_optimize import playback_errors
+from bench_optimize import PLAYBACK_TOLERANCES, playback_errors, tracking_settings
 
 from pamarm.arm.workspace import spread_targets
 from pamarm.controllers.following import reference_pressures
+from pamarm.controllers.simulation import track_plan
 from pamarm.errors import PamarmError
 from pamarm.scenarios.optimal import optimize_scenario, reach_summary
 from pamarm.scenarios.plant import scenario_plant
@@ -37,7 +43,7 @@ from pamarm.scenarios.runner import build_system, fmu_paths, master_for
 from pamarm.scenarios.spec import load_scenario
 from pamarm.units import P_ATM
 
-SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "reach_target.toml"
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
 def play(scenario, out_dir):
@@ -46,9 +52,11 @@ def play(scenario, out_dir):
     started = time.perf_counter()
     plan = optimize_scenario(scenario, out_dir)
     solved = time.perf_counter() - started
+    tracked = any(block.type == "mpc" for block in scenario.blocks)
     for block in scenario.blocks:
-        if block.options.get("file") == "@optimal":
-            block.options["file"] = str(plan.csv)
+        for key in ("file", "plan"):
+            if block.options.get(key) == "@optimal":
+                block.options[key] = str(plan.csv)
     n = scenario_plant(scenario).n
     system = build_system(scenario, fmu_paths(scenario))
     started = time.perf_counter()
@@ -56,6 +64,10 @@ def play(scenario, out_dir):
                                               signals=["chamber*.p", "arm.tip_position*"])
     played = time.perf_counter() - started
     frame = result.frame
+    if tracked:
+        plant_path = track_plan(scenario_plant(scenario), plan.trajectories[-1], tracking_settings(),
+                                **PLAYBACK_TOLERANCES)["path"]
+        return plan, reach_summary(frame, plan), np.nan, np.nan, solved, played, plant_path
     pressures = frame[[f"chamber{k}.p" for k in range(1, n + 1)]].to_numpy(float)
     nodes = plan.frame
     set_points = nodes[[f"pam[{k}].p_set" for k in range(1, n + 1)]].to_numpy(float) + P_ATM
@@ -72,20 +84,21 @@ def play(scenario, out_dir):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--targets", type=int, default=20)
-    parser.add_argument("--main", action="store_true", help="the main job's own target only")
+    parser.add_argument("--main", action="store_true", help="the scenario's own target only")
+    parser.add_argument("--scenario", choices=["reach_target", "reach_tracked"], default="reach_target")
     parser.add_argument("--algorithm", choices=["gauss-seidel", "jacobi"], default=None,
                         help="the master algorithm (default: the scenario's, Gauss-Seidel)")
     args = parser.parse_args()
-    base = load_scenario(SCENARIO)
+    base = load_scenario(SCENARIOS / f"{args.scenario}.toml")
     if args.algorithm:
         base = base.override({"master.algorithm": args.algorithm})
     plant = scenario_plant(base)
     hanging = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
     if args.main:
-        cases = [("main job", np.array(base.optimization["targets"][0]["tip_position"]))]
+        cases = [(base.name, np.array(base.optimization["targets"][0]["tip_position"]))]
     else:
         cases = spread_targets(plant.model, args.targets, payload=plant.payload)
-    print(f"load {os.getloadavg()[0]:.2f}; {len(cases)} targets, master "
+    print(f"{base.name}: load {os.getloadavg()[0]:.2f}; {len(cases)} targets, master "
           f"{base.master['algorithm']}")
     print("kind      reach_mm solve_s cosim_s rest_mm path_mm speed_mm_s dp_max_kPa dp_rms_kPa "
           "plant_path_mm")

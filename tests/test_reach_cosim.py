@@ -1,8 +1,11 @@
 """The plan holds in the co-simulation (issue 15, item 1): five reach targets spread over the
-workspace, each solved by the default formulation on the main job's own plant and played in
-its FMU co-simulation (supply, nine valves, nine chambers, the arm; the set points held
-per interval through the model-following pressure loops), as `pamarm run` does it for a
-variant of scenarios/reach_target.toml with that target.
+workspace, each solved by the scenario's formulation on its own plant and played in its FMU
+co-simulation (supply, nine valves, nine chambers, the arm), as `pamarm run` does it for a
+variant with that target of
+- scenarios/reach_target.toml: the collocation plan's set points held per interval through
+  the model-following pressure loops (open loop; PAMs that push, no ossicle contact);
+- scenarios/reach_tracked.toml: the plan through equilibria, its tip path tracked by the
+  NMPC (the seed's physics).
 
 Asserted per target: the OCP converges and reaches the target to 1e-6 m; the co-simulated
 tip, one second after the reach (3 s), is within 1 mm of the plan's final tip and the arm
@@ -21,7 +24,7 @@ from pamarm.scenarios.plant import scenario_plant
 from pamarm.scenarios.runner import run_scenario
 from pamarm.scenarios.spec import load_scenario
 
-SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "reach_target.toml"
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 CHOSEN = {5: "near", 3: "far side", 11: "mid", 4: "boundary", 1: "a long reach"}
 """Indices into spread_targets(plant.model, 20) (the benchmarks' set, seed 15): a near and
@@ -32,9 +35,9 @@ some of its targets do not converge cold, and one plan ends 1.04 mm from its own
 the CasADi plant itself (the collocation's error), which these five do not."""
 
 
-@pytest.fixture(scope="module")
-def targets():
-    scenario = load_scenario(SCENARIO)
+@pytest.fixture(scope="module", params=["reach_target", "reach_tracked"])
+def targets(request):
+    scenario = load_scenario(SCENARIOS / f"{request.param}.toml")
     plant = scenario_plant(scenario)
     hanging = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
     drawn = spread_targets(plant.model, 20, payload=plant.payload)
@@ -52,7 +55,7 @@ def test_the_plan_holds_in_the_cosimulation(targets, index, tmp_path):
     (_, result, _), = run_scenario(scenario, tmp_path, plots=False, echo=lambda line: None,
                                    report=summaries.append)
     assert result.complete
-    plan = pd.read_csv(tmp_path / "reach_target_optimal.csv", comment="#")
+    plan = pd.read_csv(tmp_path / f"{base.name}_optimal.csv", comment="#")
     planned = plan[[f"tip.{axis}" for axis in "xyz"]].to_numpy(float)
     assert np.linalg.norm(planned[-1] - tip) < 1e-6                 # the OCP reaches the target
     reach = summaries[0]["reach"]

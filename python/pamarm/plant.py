@@ -226,21 +226,25 @@ class ActuatedArm:
         q = PressureRamp(self.model, self.payload).q
         return np.concatenate([q, np.zeros(self.n), np.full(self.n, P_ATM), np.zeros(self.n)])
 
+    def step_integrator(self, dt, rtol=1e-10, atol=1e-12, controls="valve") -> ca.Function:
+        """CVODES (BDF) over one step dt with the command held: step(x0=x, p=u)["xf"], u
+        valve commands, or absolute pressure set points with controls="setpoint"."""
+        if controls not in ("valve", "setpoint"):
+            raise InputError("controls", controls, "'valve' or 'setpoint'")
+        ode = self.ode if controls == "valve" else self.setpoint_ode
+        x = ca.SX.sym("x", ode.size1_in(0))
+        u = ca.SX.sym("u", self.n)
+        return ca.integrator("actuated_arm_step", "cvodes", {"x": x, "p": u, "ode": ode(x, u)},
+                             0.0, dt, {"abstol": atol, "reltol": rtol, "max_num_steps": 100000})
+
     def simulate(self, x0, commands, dt, rtol=1e-10, atol=1e-12, controls="valve"):
         """Integrate the explicit ODE with CVODES (BDF), commands held over each dt step.
 
         commands: (steps, n) valve commands, or absolute pressure set points with
         controls="setpoint" (x = [q; qd; p]). Returns the states at the step ends (steps+1).
         """
-        if controls not in ("valve", "setpoint"):
-            raise InputError("controls", controls, "'valve' or 'setpoint'")
         commands = np.atleast_2d(np.asarray(commands, dtype=float))
-        ode = self.ode if controls == "valve" else self.setpoint_ode
-        x = ca.SX.sym("x", ode.size1_in(0))
-        u = ca.SX.sym("u", self.n)
-        step = ca.integrator("actuated_arm_step", "cvodes",
-                             {"x": x, "p": u, "ode": ode(x, u)}, 0.0, dt,
-                             {"abstol": atol, "reltol": rtol, "max_num_steps": 100000})
+        step = self.step_integrator(dt, rtol, atol, controls)
         states = [np.asarray(x0, dtype=float)]
         for command in commands:
             states.append(np.asarray(step(x0=states[-1], p=command)["xf"]).ravel())

@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/pamarm run scenarios/reach_target.toml
+	$(BIN)/pamarm run scenarios/reach_tracked.toml
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n 2

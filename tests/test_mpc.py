@@ -357,3 +357,39 @@ def test_mpc_tracks_the_circle_and_recovers_from_a_payload_step(tmp_path):
     assert 0.0 < timing["cpu_median_s"] <= timing["median_s"] * 1.01    # one thread's CPU time
     assert np.all(frame["mpc.p_set[1]"].between(0.0, 621e3))
     assert np.all(frame.filter(like="chamber").filter(like="p_gauge").to_numpy() > -P_ATM)
+
+
+def test_a_planned_path_is_linear_between_nodes_and_held_outside():
+    from pamarm.controllers.targets import PlannedPath
+
+    path = PlannedPath([0.0, 1.0, 2.0], [[0.0, 0.0, 0.8], [0.1, 0.0, 0.8], [0.1, 0.2, 0.8]])
+    assert np.allclose(path.positions([-1.0, 0.5, 1.5, 3.0]),
+                       [[0.0, 0.0, 0.8], [0.05, 0.0, 0.8], [0.1, 0.1, 0.8], [0.1, 0.2, 0.8]])
+    assert np.allclose(path.position(0.25), [0.025, 0.0, 0.8])
+    with pytest.raises(InputError, match="times"):
+        PlannedPath([0.0, 0.0], [[0, 0, 0], [0, 0, 0]])
+    with pytest.raises(InputError, match="tips"):
+        PlannedPath([0.0, 1.0], [[0, 0, 0]])
+
+
+def test_an_mpc_block_takes_exactly_one_of_a_circle_or_a_plan(tmp_path):
+    from pamarm.scenarios.spec import ScenarioError
+
+    text = SCENARIO.read_text().replace('type = "mpc"\n', 'type = "mpc"\nplan = "@optimal"\n', 1)
+    both = tmp_path / "both.toml"
+    both.write_text(text)
+    with pytest.raises(ScenarioError, match="blocks.mpc.*exactly one of 'target'.*'plan'"):
+        load_scenario(both)
+
+
+def test_a_plan_without_tip_columns_is_refused_naming_the_block(tmp_path):
+    from pamarm.scenarios.checks import check_blocks
+
+    (tmp_path / "plan.csv").write_text("time,pam[1].p_set\n0,0\n1,1000\n")
+    lines = [('plan = "plan.csv"' if line.startswith("target = {") else line)
+             for line in SCENARIO.read_text().splitlines()]
+    assert 'plan = "plan.csv"' in lines
+    planned = tmp_path / "planned.toml"
+    planned.write_text("\n".join(lines) + "\n")
+    with pytest.raises(PamarmError, match=r"blocks\.mpc\.plan.*tip\.x"):
+        check_blocks(load_scenario(planned))

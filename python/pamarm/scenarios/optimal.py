@@ -111,8 +111,9 @@ def end_progress(stream=None) -> None:
 
 
 def play_optimal(scenario: Scenario, out_dir, echo=print, progress=None) -> OptimalPlan | None:
-    """Solve the scenario's optimization if a block asks for "@optimal" (a playback file or a
-    cascade's plan), point those blocks at the written plan and return it (else None).
+    """Solve the scenario's optimization if a block asks for "@optimal" (a playback file, a
+    cascade's or an MPC's plan), point those blocks at the written plan, start the arm at the
+    plan's start (start_at_plan) and return the plan (else None).
     `progress`: as for optimize_scenario (e.g. progress_printer)."""
     wanting = [(block, key) for block in scenario.blocks for key in ("file", "plan")
                if block.options.get(key) == OPTIMAL_PLAYBACK]
@@ -125,12 +126,28 @@ def play_optimal(scenario: Scenario, out_dir, echo=print, progress=None) -> Opti
             end_progress()
     for block, key in wanting:
         block.options[key] = str(Path(plan.csv).resolve())
+    start_at_plan(scenario, plan.trajectories[0])
     last = plan.trajectories[-1]
     echo(f"optimized {len(plan.trajectories)} reach(es): tip "
          f"{np.round(np.array(last.target.tip) * 1e3, 2).tolist()} mm reached in the OCP to "
          f"{last.tip_error * 1e3:.2e} mm ({sum(t.iterations for t in plan.trajectories)} IPOPT "
          f"iterations, {sum(t.solve_seconds for t in plan.trajectories):.2f} s); wrote {plan.csv}, {plan.png}")
     return plan
+
+
+def start_at_plan(scenario: Scenario, trajectory) -> None:
+    """Start the scenario's arm component where the plan starts: its q[k] start values the
+    plan's first state (the hanging arm at rest for a first reach), those the component's
+    start table does not set. Otherwise the arm FMU starts at q = 0, out of equilibrium,
+    and drops 0.2 mm as the plan begins."""
+    from .plant import ARM_COMPONENTS
+
+    arms = [c for c in scenario.components if c.component in ARM_COMPONENTS]
+    if len(arms) != 1:
+        return
+    q = trajectory.states[0][trajectory.layout.q]
+    for k, value in enumerate(q, 1):
+        arms[0].start.setdefault(f"q[{k}]", float(value))
 
 
 def reach_summary(frame, plan: OptimalPlan) -> dict:

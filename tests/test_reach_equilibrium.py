@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pamarm.arm.build import ArmBuild
-from pamarm.arm.statics import P_MAX_GAUGE, inverse_statics, static_balance
+from pamarm.arm.statics import P_MAX_GAUGE, forward_statics, inverse_statics, static_balance
 from pamarm.arm.workspace import spread_targets
 from pamarm.errors import InputError, NoSolutionError
 from pamarm.optimize import FORMULATIONS, EquilibriumReach, ReachTarget
@@ -159,3 +159,21 @@ def test_targets_it_does_not_plan_are_refused_naming_the_field(problem, target, 
 def test_a_start_state_of_the_wrong_size_is_refused(problem):
     with pytest.raises(InputError, match="x0"):
         problem.solve(ReachTarget((0.1, 0.03, 0.82), 2.0), x0=np.zeros(5))
+
+
+def test_the_plan_keeps_to_the_pressures_its_supply_gives():
+    """A 300 kPa supply: the plant's pressure_limit; the plan's end and every set point stay
+    below it, and a tip that needs more is refused naming the range."""
+    build = ArmBuild()
+    low = ActuatedArm.from_build(build, supply_pressure=P_ATM + 300e3)
+    assert low.pressure_limit == 300e3
+    assert ActuatedArm.from_build(build).pressure_limit == min(P_MAX_GAUGE, 600e3)
+    problem = EquilibriumReach(low, 50)
+    drawn = spread_targets(low.model, 20, payload=low.payload)
+    plan = problem.solve(ReachTarget(tuple(drawn[11][1]), 2.0))
+    assert np.max(plan.commands - P_ATM) <= 300e3 and np.max(plan.statics.pressures) <= 300e3
+    curled = forward_statics(low.model, np.array([600e3, 0.0, 0.0] * 3), low.payload).tip
+    needs = inverse_statics(low.model, tip=curled, payload=low.payload)
+    assert np.max(needs.pressures) > 300e3                     # the curl needs more than 300 kPa
+    with pytest.raises(NoSolutionError, match="0..300 kPa; nearest reachable pose"):
+        problem.solve(ReachTarget(tuple(curled), 2.0))

@@ -22,7 +22,7 @@ import numpy as np
 from .arm.build import ArmBuild
 from .arm.description import PAMS_PER_SECTION
 from .arm.dynamics import ArmModel
-from .arm.statics import PressureRamp
+from .arm.statics import P_MAX_GAUGE, PressureRamp
 from .errors import InputError, require_positive
 from .pneumatics.chamber import ChamberParameters
 from .pneumatics.valve import ValveParameters, mpye_class_valve, proportional_valve_flows, spool_rate
@@ -225,6 +225,12 @@ class ActuatedArm:
         """x at the hanging equilibrium: zero gauge pressure, valves closed, at rest."""
         q = PressureRamp(self.model, self.payload).q
         return np.concatenate([q, np.zeros(self.n), np.full(self.n, P_ATM), np.zeros(self.n)])
+
+    @property
+    def pressure_limit(self) -> float:
+        """The highest gauge pressure (Pa) a plan may ask of the chambers: the seed's 621 kPa
+        or the supply's gauge pressure, whichever is lower."""
+        return min(P_MAX_GAUGE, self.supply_pressure - P_ATM)
 
     def step_integrator(self, dt, rtol=1e-10, atol=1e-12, controls="valve") -> ca.Function:
         """CVODES (BDF) over one step dt with the command held: step(x0=x, p=u)["xf"], u

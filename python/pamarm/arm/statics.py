@@ -416,21 +416,23 @@ class _InverseProblem:
             rows += [bx, by]
         return rows
 
-    def solve(self, target, payload, q0, p0, weight, multipliers=None):
-        """(q, P gauge, success) from (q0, p0 = P / P_MAX_GAUGE), warm-started with
-        `multipliers` (lam_x, lam_g of an earlier minimum-pressure solve) when given; the
-        last minimum-pressure solve's multipliers are kept in self.multipliers."""
+    def solve(self, target, payload, q0, p0, weight, multipliers=None, top=1.0):
+        """(q, P gauge, success) from (q0, p0 = P / P_MAX_GAUGE), the pressures below
+        top * P_MAX_GAUGE, warm-started with `multipliers` (lam_x, lam_g of an earlier
+        minimum-pressure solve) when given; the last minimum-pressure solve's multipliers
+        are kept in self.multipliers."""
         lower, upper = self.balance.q_bounds
-        arguments = dict(x0=np.concatenate([q0, p0]), p=np.concatenate([[payload, weight], target]),
+        arguments = dict(x0=np.concatenate([q0, np.minimum(p0, top)]),
+                         p=np.concatenate([[payload, weight], target]),
                          lbx=np.concatenate([lower, np.zeros(self.n_q)]),
-                         ubx=np.concatenate([upper, np.ones(self.n_q)]), lbg=0.0, ubg=0.0)
+                         ubx=np.concatenate([upper, np.full(self.n_q, top)]), lbg=0.0, ubg=0.0)
         solver = self.solver
         if multipliers is not None:
             arguments.update(lam_x0=multipliers[0], lam_g0=multipliers[1])
             solver = self.warm_solver
         result = solver(**arguments)
         x = np.asarray(result["x"]).ravel()
-        pressures = np.clip(x[self.n_q:], 0.0, 1.0) * P_MAX_GAUGE   # undo IPOPT's bound relaxation
+        pressures = np.clip(x[self.n_q:], 0.0, top) * P_MAX_GAUGE   # undo IPOPT's bound relaxation
         stats = solver.stats()
         self.iterations += int(stats["iter_count"])
         if weight == 1.0:
@@ -456,8 +458,10 @@ def _inverse_problem(model, kind) -> _InverseProblem:
 
 
 def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
-                    start: StaticSolution | None = None) -> StaticSolution:
-    """Minimum-pressure gauge pressures (0..621 kPa) that hold a target pose in equilibrium.
+                    start: StaticSolution | None = None,
+                    pressure_max: float = P_MAX_GAUGE) -> StaticSolution:
+    """Minimum-pressure gauge pressures (0..pressure_max, at most the seed's 621 kPa: e.g. a
+    plant's supply, ActuatedArm.pressure_limit) that hold a target pose in equilibrium.
 
     Target: bending angle theta and plane phi per section (rad), or a tip position (m).
     Minimizes sum P subject to dV/dq = Q(q, P) (Seed Eq. 6.24 at rest) and the pose, from
@@ -482,6 +486,9 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
         theta, phi = check_angles(theta, phi, description.n_sections)
         target = np.ravel(np.column_stack([theta * np.cos(phi), theta * np.sin(phi)]))
         kind, q0 = "angles", target_q(description, theta, phi)
+    if not 0.0 < require_finite("pressure_max", pressure_max) <= P_MAX_GAUGE:
+        raise InputError("pressure_max", pressure_max, f"a gauge pressure in (0, {P_MAX_GAUGE:g}] Pa")
+    top = pressure_max / P_MAX_GAUGE
     problem = _inverse_problem(model, kind)
     hanging = PressureRamp(model, payload).q
     if kind == "tip":
@@ -511,17 +518,34 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
                            multipliers=problem.multipliers)
         return None
 
-    q, P, success = problem.solve(target, payload, q0, p0, 1.0, multipliers)
-    solution = holding(q, P, success)
-    if solution is not None:
-        return solution
-    q_near, P_near, _ = problem.solve(target, payload, q, P / P_MAX_GAUGE, 0.0)
-    if holding(q_near, P_near) is not None:
+    def minimum_pressure(q0, p0, multipliers, top):
+        """(the minimum-pressure equilibrium below top * P_MAX_GAUGE or None, the
+        least-squares pose (q, P) where there is none)."""
+        q, P, success = problem.solve(target, payload, q0, p0, 1.0, multipliers, top)
+        solution = holding(q, P, success)
+        if solution is not None:
+            return solution, None
+        q_near, P_near, _ = problem.solve(target, payload, q, P / P_MAX_GAUGE, 0.0, top=top)
+        if holding(q_near, P_near) is None:
+            return None, (q_near, P_near)
         # The least-squares pose is the target: reachable, and the minimum-pressure solve
         # restarted at that equilibrium (with slack PAMs the hanging start can stall), or
         # that equilibrium itself when the restart stalls too.
-        q_min, P_min, success = problem.solve(target, payload, q_near, P_near / P_MAX_GAUGE, 1.0)
-        return holding(q_min, P_min, success) or holding(q_near, P_near)
+        q_min, P_min, success = problem.solve(target, payload, q_near, P_near / P_MAX_GAUGE, 1.0,
+                                              top=top)
+        return holding(q_min, P_min, success) or holding(q_near, P_near), None
+
+    # Solved within 621 kPa first, whatever pressure_max: a tighter bound changes IPOPT's
+    # path and can end in another, worse local minimum (spread target #3: sum P 366 kPa
+    # against 201 kPa); only a solution above pressure_max is solved again below it.
+    solution, near = minimum_pressure(q0, p0, multipliers, 1.0)
+    if top < 1.0 and (solution is None or np.max(solution.pressures) > pressure_max):
+        start_q, start_p = (q0, p0) if solution is None else \
+            (solution.q, solution.pressures / P_MAX_GAUGE)
+        solution, near = minimum_pressure(start_q, np.minimum(start_p, top), None, top)
+    if solution is not None:
+        return solution
+    q_near, P_near = near
     near = balance.solution(q_near, P_near, payload, True, 0, residual_of(q_near, P_near))
     if kind == "tip":
         wanted = f"tip={np.round(target, 4).tolist()} m"
@@ -533,7 +557,7 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
                    f"phi={np.round(np.degrees(near.phi), 2).tolist()} deg")
     raise NoSolutionError(
         f"target {wanted} with payload {payload} kg is not reachable with gauge pressures "
-        f"0..{P_MAX_GAUGE / 1e3:g} kPa; nearest reachable pose: {nearest} at pressures "
+        f"0..{pressure_max / 1e3:g} kPa; nearest reachable pose: {nearest} at pressures "
         f"{np.round(near.pressures / 1e3, 1).tolist()} kPa")
 
 

@@ -75,7 +75,8 @@ class MpcSettings:
     prediction stages per sample (substeps),
     pressure-loop time constant (s), prediction model, Bryson scales (tip m, pressure Pa,
     set-point change Pa per sample), set-point range (gauge Pa; pressure_min None: the
-    plant's dead band, RtiMpc.pressure_min), the trust region of one
+    plant's dead band, RtiMpc.pressure_min; pressure_max capped at the plant's supply,
+    RtiMpc.pressure_max), the trust region of one
     SQP step (largest set-point change, Pa), payload-estimate filter time (s), QP solver,
     SQP iterations at the first sample (later samples take one)."""
 
@@ -233,7 +234,8 @@ class RtiMpc:
         self.n, self.layout = plant.n, plant.layout
         self.pressure_min = dead_band(plant) if settings.pressure_min is None \
             else settings.pressure_min
-        if not self.pressure_min < settings.pressure_max:
+        self.pressure_max = min(settings.pressure_max, plant.pressure_limit)
+        if not self.pressure_min < self.pressure_max:
             raise InputError("pressure_max", settings.pressure_max, f"a gauge pressure above "
                              f"pressure_min ({self.pressure_min:g} Pa, the PAMs' dead band)")
         self.prediction = Prediction(plant, settings, compiled)
@@ -322,7 +324,7 @@ class RtiMpc:
         references = self.target.positions(time + s.step * np.arange(1, N + 1))
         first = self.u is None
         if first:
-            self.u = np.tile(np.clip(P0, self.pressure_min, s.pressure_max), (N, 1))
+            self.u = np.tile(np.clip(P0, self.pressure_min, self.pressure_max), (N, 1))
             self.q = np.tile(q0, (N, 1))
             self.applied = self.u[0].copy()
         for _ in range(s.initial_iterations if first else 1):
@@ -396,10 +398,10 @@ class RtiMpc:
         held = self.u[self.block_starts] / PRESSURE_UNIT    # the moves of the (blocked) guess
         limit = s.step_limit / PRESSURE_UNIT                # trust region of the step
         lower = np.maximum(self.pressure_min / PRESSURE_UNIT - held, -limit).ravel()
-        upper = np.minimum(s.pressure_max / PRESSURE_UNIT - held, limit).ravel()
+        upper = np.minimum(self.pressure_max / PRESSURE_UNIT - held, limit).ravel()
         dz = self._qp(0.5 * (H + H.T), g, lower, upper)
         self.u = np.clip((u + self.blocking @ dz) * PRESSURE_UNIT, self.pressure_min,
-                         s.pressure_max).reshape(N, n)
+                         self.pressure_max).reshape(N, n)
         self.q = self.q + condensed.q_offsets + condensed.q_gains @ dz
 
     def advance(self):

@@ -15,7 +15,8 @@ reach separates into three exact solves:
   quintic smooth step, which minimizes the integral of the squared third derivative among
   paths at rest in rate and acceleration at both ends; Flash and Hogan 1985), completed one
   interval before the end; the set points are the loop inverted exactly from node to node,
-  clipped to 0..621 kPa gauge, and the node pressures are what the clipped set points give;
+  clipped to the plant's range (0..621 kPa gauge, or the supply's pressure if lower), and
+  the node pressures are what the clipped set points give;
 - the arm: the equilibrium at each node's pressures (Newton from the previous node).
 
 The plan has no inertia. Played open loop, the arm's lightly damped swinging modes (1.3-1.6
@@ -42,12 +43,12 @@ def minimum_jerk(start, end, fractions):
     return np.asarray(start)[None, :] + blend[:, None] * (np.asarray(end) - np.asarray(start))[None, :]
 
 
-def loop_setpoints(nodes, decay):
+def loop_setpoints(nodes, decay, pressure_max=P_MAX_GAUGE):
     """Set points (N, n), held over each interval, that take the exact set-point loop
     p_{k+1} = u_k + (p_k - u_k) decay through the node pressures (N + 1, n) (absolute Pa),
-    clipped to 0..P_MAX_GAUGE gauge, with the node pressures they give (N + 1, n)."""
+    clipped to 0..pressure_max gauge, with the node pressures they give (N + 1, n)."""
     wanted = (nodes[1:] - decay * nodes[:-1]) / (1.0 - decay)
-    setpoints = np.clip(wanted, P_ATM, P_ATM + P_MAX_GAUGE)
+    setpoints = np.clip(wanted, P_ATM, P_ATM + pressure_max)
     reached = [nodes[0]]
     for u in setpoints:
         reached.append(u + (reached[-1] - u) * decay)
@@ -97,11 +98,12 @@ class EquilibriumReach:
             raise InputError("x0", x0.size, f"{layout.size} states [q; qd; p]")
         started = time.perf_counter()
         statics = inverse_statics(plant.model, tip=target.tip, payload=plant.payload,
-                                  start=None if warm is None else warm.statics)
+                                  start=None if warm is None else warm.statics,
+                                  pressure_max=plant.pressure_limit)
         times = np.linspace(0.0, target.duration, N + 1)
         ramp = minimum_jerk(x0[layout.p], statics.pressures + P_ATM, np.arange(N + 1) / (N - 1))
         decay = float(np.exp(-target.duration / N / plant.pressure_time_constant))
-        commands, pressures = loop_setpoints(ramp, decay)
+        commands, pressures = loop_setpoints(ramp, decay, plant.pressure_limit)
         poses = self._equilibria(x0[layout.q], pressures, statics)
         rates = np.gradient(poses, times, axis=0)
         rates[-1] = 0.0

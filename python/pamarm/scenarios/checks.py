@@ -136,7 +136,8 @@ def check_supplies(scenario: Scenario) -> None:
 
 def check_optimization(scenario: Scenario) -> "ActuatedArm":
     """The scenario's [optimization] as `pamarm optimize` solves it: tip targets that the
-    arm can hold at rest (inverse statics; refused with the nearest reachable pose). Returns
+    arm can hold at rest with the pressures its supply gives (inverse statics up to the
+    plant's pressure_limit; refused with the nearest reachable pose). Returns
     the plant it checked on, for the solve."""
     from ..arm.statics import inverse_statics
 
@@ -148,7 +149,8 @@ def check_optimization(scenario: Scenario) -> "ActuatedArm":
             raise ScenarioError(scenario.path, target["key"], sorted(target),
                                 "a tip_position target (section_angles targets are not optimized)")
         try:
-            inverse_statics(plant.model, tip=target["tip_position"], payload=plant.payload)
+            inverse_statics(plant.model, tip=target["tip_position"], payload=plant.payload,
+                            pressure_max=plant.pressure_limit)
         except NoSolutionError as error:
             raise ScenarioError(scenario.path, f"{target['key']}.tip_position", target["tip_position"],
                                 f"a tip (m) the arm can hold: {error}") from None

@@ -33,7 +33,7 @@ from ..arm.statics import P_MAX_GAUGE, inverse_statics, static_balance
 from ..errors import InputError, NoSolutionError, require_integer
 from ..plant import ActuatedArm
 from ..units import P_ATM
-from .ocp import OptimalTrajectory, ReachTarget, smooth_step
+from .ocp import OptimalTrajectory, ReachTarget, smooth_step, tip_reach_start
 
 
 def minimum_jerk(start, end, fractions):
@@ -81,21 +81,8 @@ class EquilibriumReach:
         previous OptimalTrajectory of this arm, whose end equilibrium starts the inverse
         statics. Raises NoSolutionError, with the nearest reachable pose, for an unreachable
         target, and when an equilibrium along the path cannot be found."""
-        if not isinstance(target, ReachTarget):
-            raise InputError("target", target, "a ReachTarget")
-        for name in ("tip_axis", "angles"):
-            if getattr(target, name) is not None:
-                raise InputError(f"target.{name}", getattr(target, name),
-                                 "None: the equilibrium formulation plans tip targets only")
-        if target.waypoints:
-            raise InputError("target.waypoints", target.waypoints,
-                             "no waypoints: the equilibrium formulation plans tip targets only")
+        x0 = tip_reach_start(target, x0, self.plant, "equilibrium")
         plant, layout, N = self.plant, self.layout, self.intervals
-        if x0 is None:
-            x0 = plant.hanging_state()[:layout.size]
-        x0 = np.asarray(x0, dtype=float)
-        if x0.size != layout.size:
-            raise InputError("x0", x0.size, f"{layout.size} states [q; qd; p]")
         started = time.perf_counter()
         statics = inverse_statics(plant.model, tip=target.tip, payload=plant.payload,
                                   start=None if warm is None else warm.statics,

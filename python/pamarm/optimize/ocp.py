@@ -214,6 +214,27 @@ class ReachTarget:
                 raise InputError(f"waypoints[{k}].tip", where, "3 coordinates in m")
 
 
+def tip_reach_start(target, x0, plant: ActuatedArm, formulation: str) -> np.ndarray:
+    """The start state [q; qd; p] of a reach in a formulation that plans tip targets only
+    (quasi-static, equilibrium): x0, or the plant hanging at rest at zero gauge pressure,
+    checked in size; the target checked to be a ReachTarget without tip axis, section
+    angles or waypoints."""
+    if not isinstance(target, ReachTarget):
+        raise InputError("target", target, "a ReachTarget")
+    for name in ("tip_axis", "angles"):
+        if getattr(target, name) is not None:
+            raise InputError(f"target.{name}", getattr(target, name),
+                             f"None: the {formulation} formulation plans tip targets only")
+    if target.waypoints:
+        raise InputError("target.waypoints", target.waypoints,
+                         f"no waypoints: the {formulation} formulation plans tip targets only")
+    layout = plant.setpoint_layout
+    x0 = plant.hanging_state()[:layout.size] if x0 is None else np.asarray(x0, dtype=float)
+    if x0.size != layout.size:
+        raise InputError("x0", x0.size, f"{layout.size} states [q; qd; p]")
+    return x0
+
+
 @dataclass
 class OptimalTrajectory:
     """A solved reach: node times, states x (plant layout), commands held per interval."""

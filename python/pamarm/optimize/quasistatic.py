@@ -256,23 +256,10 @@ class QuasiStaticReach:
         on the slow mechanics the rates follow from them). warm: a previous
         OptimalTrajectory of this problem (primal and dual start, small barrier parameter).
         Raises NoSolutionError, with the nearest reachable pose, for an unreachable target."""
-        from .ocp import OptimalTrajectory, ReachTarget, not_converged, solve_nlp
+        from .ocp import OptimalTrajectory, not_converged, solve_nlp, tip_reach_start
 
-        if not isinstance(target, ReachTarget):
-            raise InputError("target", target, "a ReachTarget")
-        for name in ("tip_axis", "angles"):
-            if getattr(target, name) is not None:
-                raise InputError(f"target.{name}", getattr(target, name),
-                                 "None: the quasi-static formulation plans tip targets only")
-        if target.waypoints:
-            raise InputError("target.waypoints", target.waypoints,
-                             "no waypoints: the quasi-static formulation plans tip targets only")
+        x0 = tip_reach_start(target, x0, self.plant, "quasi-static")
         plant, layout = self.plant, self.layout
-        if x0 is None:
-            x0 = plant.hanging_state()[:layout.size]
-        x0 = np.asarray(x0, dtype=float)
-        if x0.size != layout.size:
-            raise InputError("x0", x0.size, f"{layout.size} states [q; qd; p]")
         q0, p0 = x0[layout.q], x0[layout.p]
         lbx, ubx = self._bounds()
         parameters = np.concatenate([target.tip, [target.duration], q0 / SCALE_Q, p0 / SCALE_P])

@@ -63,3 +63,22 @@ def test_the_plan_holds_in_the_cosimulation(targets, index, tmp_path):
     assert reach["path_m"] < 5e-3, reach                            # the path within 5 mm
     at_rest = result.frame[[f"arm.qd[{k}]" for k in range(1, 10)]].iloc[-1].to_numpy(float)
     assert np.max(np.abs(at_rest)) < 1e-3
+
+
+def test_two_tracked_reaches_in_turn_hold(tmp_path):
+    """reach_tracked with two targets: the second planned from the first's end, warm-started
+    (EquilibriumReach through optimize_scenario), the plans concatenated and tracked in one
+    co-simulation; the tip ends within 1 mm of the second target's plan and follows the
+    whole planned path within 5 mm."""
+    scenario = load_scenario(SCENARIOS / "reach_tracked.toml").override({
+        "optimization.targets": [{"time": 2.0, "tip_position": [0.10, 0.03, 0.82]},
+                                 {"time": 4.0, "tip_position": [-0.15, 0.10, 0.80]}],
+        "master.stop_time": "5s"})
+    summaries = []
+    (_, result, _), = run_scenario(scenario, tmp_path, plots=False, echo=lambda line: None,
+                                   report=summaries.append)
+    plan = pd.read_csv(tmp_path / "reach_tracked_optimal.csv", comment="#")
+    assert plan["time"].iloc[-1] == pytest.approx(4.0)
+    assert np.linalg.norm(plan[[f"tip.{a}" for a in "xyz"]].to_numpy(float)[-1] - [-0.15, 0.10, 0.80]) < 1e-6
+    reach = summaries[0]["reach"]
+    assert reach["from_prediction_m"] < 1e-3 and reach["path_m"] < 5e-3, reach

@@ -76,3 +76,24 @@ def test_formulation_and_target_overrides_reach_the_optimizer(tmp_path):
     assert trajectory.commands.shape == (10, 9) and trajectory.tip_error < 1e-6
     with pytest.raises(InputError, match="formulation='shooting'"):
         reach_problem(variant, formulation="shooting")
+
+
+def test_the_tracked_reachs_overrides_reach_its_equilibrium_plan(tmp_path):
+    """reach_tracked: damping, intervals, supply and targets of a variant reach the
+    EquilibriumReach (its plant, node count, pressure limit and end)."""
+    from pamarm.optimize import EquilibriumReach
+    from pamarm.units import P_ATM
+
+    target = [-0.05, 0.04, 0.84]
+    variant = load_scenario(SCENARIOS / "reach_tracked.toml").override({
+        "components.arm.build.damping": 300.0, "optimization.intervals": 20,
+        "components.supply.build.pressure": "401.325kPa",
+        "optimization.targets": [{"time": 1.5, "tip_position": target}]})
+    problem = reach_problem(variant)
+    assert isinstance(problem, EquilibriumReach) and problem.intervals == 20
+    assert np.all(problem.plant.model.damping == 300.0)
+    assert problem.plant.pressure_limit == pytest.approx(300e3)
+    trajectory = optimize_scenario(variant, tmp_path).trajectories[0]
+    assert trajectory.commands.shape == (20, 9) and trajectory.time[-1] == 1.5
+    assert np.linalg.norm(trajectory.tip[-1] - target) < 1e-6
+    assert np.max(trajectory.commands - P_ATM) <= 300e3

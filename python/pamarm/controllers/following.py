@@ -5,7 +5,7 @@ first-order loop closed on the measured pressure.
 Why: the first-order loop by flow inversion (PressureInversion with v_ff = 0, the law the
 pressure_loop block had) closes p' = (u - p) / tau on the measured pressure, so every
 delay in the valve chain shows up as a lag of the pressure behind the set-point model.
-In the main job's graph (Gauss-Seidel, 1 ms) the chain is: the command computed from the
+In the reach scenarios' graphs (Gauss-Seidel, 1 ms) the chain is: the command computed from the
 pressures at t, the valve spool's first-order lag (1.5 ms) over the step to t, the valve
 flow at t held by the chamber over [t, t + h]. At each held set point's jump the model's
 rate jumps (by up to 700 kPa/s in long reaches) and the chamber starts late: the lag

@@ -67,8 +67,8 @@ class EquilibriumReach:
     controls = "setpoint"
     objective = "effort"
 
-    def __init__(self, plant: ActuatedArm, intervals: int = 50, degree: int = 2, *,
-                 compiled: bool = True, progress=None):
+    def __init__(self, plant: ActuatedArm, intervals: int = 50, *, compiled: bool = True,
+                 progress=None):
         if not isinstance(plant, ActuatedArm):
             raise InputError("plant", type(plant).__name__, "an ActuatedArm")
         self.intervals = require_integer("intervals", intervals, 2)

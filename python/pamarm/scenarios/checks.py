@@ -163,7 +163,7 @@ MPC_TARGET_CHECKS = 8
 
 def check_mpc_targets(scenario: Scenario) -> None:
     """Every mpc block's circle held at rest by the scenario's arm at MPC_TARGET_CHECKS points
-    (inverse statics, 0-621 kPa gauge, the plant's payload): an MPC driven at a target it
+    (inverse statics up to the plant's pressure_limit, the plant's payload): an MPC driven at a target it
     cannot reach saturates its set points and flails the arm, so such a target is refused,
     naming the point and the nearest reachable pose."""
     import numpy as np
@@ -174,15 +174,16 @@ def check_mpc_targets(scenario: Scenario) -> None:
     for block in scenario.blocks:
         if block.type != "mpc":
             continue
-        _, circle, _, _ = mpc_parameters(scenario, block.name, block.options)
-        if not hasattr(circle, "period"):
+        _, target, _, _ = mpc_parameters(scenario, block.name, block.options)
+        if not hasattr(target, "period"):
             continue              # a plan: its end is the optimization's target, checked there
         plant = scenario_plant(scenario, block.options.get("arm"), block.options.get("supply"),
                                f"blocks.{block.name}")
-        times = circle.period * np.arange(MPC_TARGET_CHECKS) / MPC_TARGET_CHECKS
-        for time, point in zip(times, circle.positions(times)):
+        times = target.period * np.arange(MPC_TARGET_CHECKS) / MPC_TARGET_CHECKS
+        for time, point in zip(times, target.positions(times)):
             try:
-                inverse_statics(plant.model, tip=point, payload=plant.payload)
+                inverse_statics(plant.model, tip=point, payload=plant.payload,
+                                pressure_max=plant.pressure_limit)
             except NoSolutionError as error:
                 raise ScenarioError(scenario.path, f"blocks.{block.name}.target", block.options["target"],
                                     f"a circle the arm can hold at rest; at t={time:g} s its "

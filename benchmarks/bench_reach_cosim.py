@@ -37,7 +37,7 @@ from pamarm.arm.workspace import spread_targets
 from pamarm.controllers.following import reference_pressures
 from pamarm.controllers.simulation import track_plan
 from pamarm.errors import PamarmError
-from pamarm.scenarios.optimal import optimize_scenario, reach_summary, start_at_plan
+from pamarm.scenarios.optimal import optimize_scenario, reach_summary, use_plan
 from pamarm.scenarios.plant import scenario_plant
 from pamarm.scenarios.runner import build_system, fmu_paths, master_for
 from pamarm.scenarios.spec import load_scenario
@@ -53,11 +53,7 @@ def play(scenario, out_dir):
     plan = optimize_scenario(scenario, out_dir)
     solved = time.perf_counter() - started
     tracked = any(block.type == "mpc" for block in scenario.blocks)
-    for block in scenario.blocks:
-        for key in ("file", "plan"):
-            if block.options.get(key) == "@optimal":
-                block.options[key] = str(plan.csv)
-    start_at_plan(scenario, plan.trajectories[0])      # as pamarm run (play_optimal) does
+    use_plan(scenario, plan)                        # as pamarm run (play_optimal) does
     n = scenario_plant(scenario).n
     system = build_system(scenario, fmu_paths(scenario))
     started = time.perf_counter()

@@ -112,8 +112,8 @@ def end_progress(stream=None) -> None:
 
 def play_optimal(scenario: Scenario, out_dir, echo=print, progress=None) -> OptimalPlan | None:
     """Solve the scenario's optimization if a block asks for "@optimal" (a playback file, a
-    cascade's or an MPC's plan), point those blocks at the written plan, start the arm at the
-    plan's start (start_at_plan) and return the plan (else None).
+    cascade's or an MPC's plan), point those blocks at the written plan and start the arm at
+    the plan's start (use_plan), and return the plan (else None).
     `progress`: as for optimize_scenario (e.g. progress_printer)."""
     wanting = [(block, key) for block in scenario.blocks for key in ("file", "plan")
                if block.options.get(key) == OPTIMAL_PLAYBACK]
@@ -124,15 +124,23 @@ def play_optimal(scenario: Scenario, out_dir, echo=print, progress=None) -> Opti
     finally:
         if progress is not None:
             end_progress()
-    for block, key in wanting:
-        block.options[key] = str(Path(plan.csv).resolve())
-    start_at_plan(scenario, plan.trajectories[0])
+    use_plan(scenario, plan)
     last = plan.trajectories[-1]
     echo(f"optimized {len(plan.trajectories)} reach(es): tip "
          f"{np.round(np.array(last.target.tip) * 1e3, 2).tolist()} mm reached in the OCP to "
          f"{last.tip_error * 1e3:.2e} mm ({sum(t.iterations for t in plan.trajectories)} IPOPT "
          f"iterations, {sum(t.solve_seconds for t in plan.trajectories):.2f} s); wrote {plan.csv}, {plan.png}")
     return plan
+
+
+def use_plan(scenario: Scenario, plan: OptimalPlan) -> None:
+    """Point the scenario's blocks that ask for "@optimal" at the written plan and start its
+    arm at the plan's start (start_at_plan): what the run plays after the solve."""
+    for block in scenario.blocks:
+        for key in ("file", "plan"):
+            if block.options.get(key) == OPTIMAL_PLAYBACK:
+                block.options[key] = str(Path(plan.csv).resolve())
+    start_at_plan(scenario, plan.trajectories[0])
 
 
 def start_at_plan(scenario: Scenario, trajectory) -> None:

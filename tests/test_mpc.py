@@ -165,20 +165,24 @@ def test_a_sample_holds_its_set_points_over_its_prediction_stages(plant, pose):
     assert np.all(mpc.block_starts % 2 == 0)
 
 
-def test_the_set_point_floor_is_the_plants_dead_band(plant, pose):
-    """pressure_min None (the default): the PAMs' dead band, below which a set point moves
-    the arm only through the bladder law (0 for the preset; 186.8 kPa as derived from the
-    seed's Ch. 3 statements, pamarm.pam.studies.ch3_deadband, as build parameters); a
-    given pressure_min wins."""
-    assert RtiMpc(plant, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0)).pressure_min == 0.0
+def test_the_set_point_floor_is_each_pams_dead_band(plant, pose):
+    """pressure_min None (the default): each PAM's dead band, below which a set point moves
+    the arm only through the bladder law (186.8 kPa for the preset, pamarm.pam.studies.
+    ch3_deadband; per section as build parameters); a given pressure_min wins for all."""
+    target = CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0)
+    preset = plant.model.pams[0].deadband_pressure
+    assert preset == pytest.approx(186.8e3, abs=100.0)
+    assert np.array_equal(RtiMpc(plant, target).pressure_min, np.full(plant.n, preset))
+    floors = {1: 0.0, 2: 120e3, 3: preset}
     banded = ActuatedArm.from_build(ArmBuild(parameters={
-        f"section[{i}].pam.deadband_pressure": 186.8e3 for i in (1, 2, 3)}))
-    mpc = RtiMpc(banded, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0))
-    assert mpc.pressure_min == 186.8e3
+        f"section[{i}].pam.deadband_pressure": value for i, value in floors.items()}))
+    mpc = RtiMpc(banded, target)
+    expected = np.repeat(list(floors.values()), 3)
+    assert np.array_equal(mpc.pressure_min, expected)
     x = np.concatenate([pose.q, np.zeros(plant.n), PRESSURES + P_ATM, np.zeros(plant.n)])
-    assert np.all(mpc.solve(0.0, x) >= 186.8e3)
-    given = RtiMpc(banded, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0), MpcSettings(pressure_min=0.0))
-    assert given.pressure_min == 0.0
+    assert np.all(mpc.solve(0.0, x) >= expected)
+    given = RtiMpc(banded, target, MpcSettings(pressure_min=0.0))
+    assert np.array_equal(given.pressure_min, np.zeros(plant.n))
 
 
 def test_a_singular_prediction_is_an_error_not_nan_set_points(plant):

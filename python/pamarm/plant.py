@@ -22,8 +22,9 @@ import numpy as np
 from .arm.build import ArmBuild
 from .arm.description import PAMS_PER_SECTION
 from .arm.dynamics import ArmModel
-from .arm.statics import P_MAX_GAUGE, PressureRamp
+from .arm.statics import P_MAX_GAUGE, PressureRamp, forward_statics
 from .errors import InputError, require_positive
+from .pam.force_balance import DEADBAND_WIDTH
 from .pneumatics.chamber import ChamberParameters
 from .pneumatics.valve import ValveParameters, mpye_class_valve, proportional_valve_flows, spool_rate
 from .units import P_ATM
@@ -222,15 +223,30 @@ class ActuatedArm:
                            ["xdot"], {"cse": True})
 
     def hanging_state(self) -> np.ndarray:
-        """x at the hanging equilibrium: zero gauge pressure, valves closed, at rest."""
-        q = PressureRamp(self.model, self.payload).q
-        return np.concatenate([q, np.zeros(self.n), np.full(self.n, P_ATM), np.zeros(self.n)])
+        """x at the hanging equilibrium at rest, valves closed, every chamber at its
+        pressure_floor (pre-charged to its PAM's dead band; zero gauge without one)."""
+        floor = self.pressure_floor
+        q = forward_statics(self.model, floor, self.payload).q if np.any(floor > 0.0) \
+            else PressureRamp(self.model, self.payload).q
+        return np.concatenate([q, np.zeros(self.n), P_ATM + floor, np.zeros(self.n)])
 
     @property
     def pressure_limit(self) -> float:
         """The highest gauge pressure (Pa) a plan may ask of the chambers: the seed's 621 kPa
         or the supply's gauge pressure, whichever is lower."""
         return min(P_MAX_GAUGE, self.supply_pressure - P_ATM)
+
+    @property
+    def pressure_floor(self) -> np.ndarray:
+        """The lowest gauge pressure (n,) a plan or the MPC holds each chamber at: the top of
+        its PAM's dead band, P_DB plus the smooth corner's width (Seed Eq. 2.3,
+        pamarm.pam.force_balance.corrected_pressure), 0 for a PAM without one. Below it the
+        pressure term is zero, so a set point there moves the arm only through the bladder
+        law's pressure slope and no gradient sees it; chambers held there respond at once,
+        as a PAM at its bias pressure does."""
+        bands = np.array([float(self.model.pams[i // PAMS_PER_SECTION].deadband_pressure)
+                          for i in range(self.n)])
+        return np.where(bands > 0.0, bands + DEADBAND_WIDTH, 0.0)
 
     def step_integrator(self, dt, rtol=1e-10, atol=1e-12, controls="valve") -> ca.Function:
         """CVODES (BDF) over one step dt with the command held: step(x0=x, p=u)["xf"], u

@@ -62,7 +62,7 @@ class SectionDescription:
     ossicle_stack_stiffness: float = 2.0e4
     ossicle_stack_transition: float = 1.0e-3
     ossicle_stack_gap: float = 0.0
-    pam_confinement: float = 13.0
+    pam_confinement: float = 14.0
 
     def __post_init__(self):
         _validate_section({f.name: getattr(self, f.name) for f in fields(self)}, "section")

@@ -416,15 +416,16 @@ class _InverseProblem:
             rows += [bx, by]
         return rows
 
-    def solve(self, target, payload, q0, p0, weight, multipliers=None, top=1.0):
-        """(q, P gauge, success) from (q0, p0 = P / P_MAX_GAUGE), the pressures below
-        top * P_MAX_GAUGE, warm-started with `multipliers` (lam_x, lam_g of an earlier
-        minimum-pressure solve) when given; the last minimum-pressure solve's multipliers
-        are kept in self.multipliers."""
+    def solve(self, target, payload, q0, p0, weight, multipliers=None, top=1.0, floor=0.0):
+        """(q, P gauge, success) from (q0, p0 = P / P_MAX_GAUGE), the pressures between
+        floor and top (fractions of P_MAX_GAUGE; floor per PAM or one for all), warm-started
+        with `multipliers` (lam_x, lam_g of an earlier minimum-pressure solve) when given;
+        the last minimum-pressure solve's multipliers are kept in self.multipliers."""
         lower, upper = self.balance.q_bounds
-        arguments = dict(x0=np.concatenate([q0, np.minimum(p0, top)]),
+        floor = np.broadcast_to(floor, (self.n_q,))
+        arguments = dict(x0=np.concatenate([q0, np.clip(p0, floor, top)]),
                          p=np.concatenate([[payload, weight], target]),
-                         lbx=np.concatenate([lower, np.zeros(self.n_q)]),
+                         lbx=np.concatenate([lower, floor]),
                          ubx=np.concatenate([upper, np.full(self.n_q, top)]), lbg=0.0, ubg=0.0)
         solver = self.solver
         if multipliers is not None:
@@ -432,7 +433,7 @@ class _InverseProblem:
             solver = self.warm_solver
         result = solver(**arguments)
         x = np.asarray(result["x"]).ravel()
-        pressures = np.clip(x[self.n_q:], 0.0, top) * P_MAX_GAUGE   # undo IPOPT's bound relaxation
+        pressures = np.clip(x[self.n_q:], floor, top) * P_MAX_GAUGE   # undo IPOPT's bound relaxation
         stats = solver.stats()
         self.iterations += int(stats["iter_count"])
         if weight == 1.0:
@@ -450,6 +451,19 @@ _WARM_IPOPT = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
 pushes, so that the start is not pushed into the interior."""
 
 
+def pressure_floor(pressure_min, pressure_max, n) -> np.ndarray:
+    """The lower pressure bound (n,) gauge Pa from one value for all PAMs or one per PAM,
+    each finite and in [0, pressure_max)."""
+    values = np.atleast_1d(np.asarray(pressure_min, dtype=object)).ravel()
+    if values.size not in (1, n):
+        raise InputError("pressure_min", list(values), f"one gauge pressure or {n}, in Pa")
+    floor = np.array([require_finite(f"pressure_min[{k}]", v) for k, v in enumerate(values)])
+    if np.any(floor < 0.0) or np.any(floor >= pressure_max):
+        raise InputError("pressure_min", floor.tolist(),
+                         f"gauge pressures in [0, pressure_max = {pressure_max:g}) Pa")
+    return np.broadcast_to(floor, (n,)).astype(float)
+
+
 def _inverse_problem(model, kind) -> _InverseProblem:
     problems = _INVERSE.setdefault(model, {})
     if kind not in problems:
@@ -459,9 +473,11 @@ def _inverse_problem(model, kind) -> _InverseProblem:
 
 def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
                     start: StaticSolution | None = None,
-                    pressure_max: float = P_MAX_GAUGE) -> StaticSolution:
-    """Minimum-pressure gauge pressures (0..pressure_max, at most the seed's 621 kPa: e.g. a
-    plant's supply, ActuatedArm.pressure_limit) that hold a target pose in equilibrium.
+                    pressure_max: float = P_MAX_GAUGE, pressure_min=0.0) -> StaticSolution:
+    """Minimum-pressure gauge pressures (pressure_min..pressure_max; pressure_max at most the
+    seed's 621 kPa, e.g. a plant's supply, ActuatedArm.pressure_limit; pressure_min one for
+    all PAMs or one per PAM, e.g. their dead bands, ActuatedArm.pressure_floor) that hold a
+    target pose in equilibrium.
 
     Target: bending angle theta and plane phi per section (rad), or a tip position (m).
     Minimizes sum P subject to dV/dq = Q(q, P) (Seed Eq. 6.24 at rest) and the pose, from
@@ -489,6 +505,7 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
     if not 0.0 < require_finite("pressure_max", pressure_max) <= P_MAX_GAUGE:
         raise InputError("pressure_max", pressure_max, f"a gauge pressure in (0, {P_MAX_GAUGE:g}] Pa")
     top = pressure_max / P_MAX_GAUGE
+    floor = pressure_floor(pressure_min, pressure_max, model.n_q) / P_MAX_GAUGE
     problem = _inverse_problem(model, kind)
     hanging = PressureRamp(model, payload).q
     if kind == "tip":
@@ -521,18 +538,19 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
     def minimum_pressure(q0, p0, multipliers, top):
         """(the minimum-pressure equilibrium below top * P_MAX_GAUGE or None, the
         least-squares pose (q, P) where there is none)."""
-        q, P, success = problem.solve(target, payload, q0, p0, 1.0, multipliers, top)
+        q, P, success = problem.solve(target, payload, q0, p0, 1.0, multipliers, top, floor)
         solution = holding(q, P, success)
         if solution is not None:
             return solution, None
-        q_near, P_near, _ = problem.solve(target, payload, q, P / P_MAX_GAUGE, 0.0, top=top)
+        q_near, P_near, _ = problem.solve(target, payload, q, P / P_MAX_GAUGE, 0.0, top=top,
+                                          floor=floor)
         if holding(q_near, P_near) is None:
             return None, (q_near, P_near)
         # The least-squares pose is the target: reachable, and the minimum-pressure solve
         # restarted at that equilibrium (with slack PAMs the hanging start can stall), or
         # that equilibrium itself when the restart stalls too.
         q_min, P_min, success = problem.solve(target, payload, q_near, P_near / P_MAX_GAUGE, 1.0,
-                                              top=top)
+                                              top=top, floor=floor)
         return holding(q_min, P_min, success) or holding(q_near, P_near), None
 
     # Solved within 621 kPa first, whatever pressure_max: a tighter bound changes IPOPT's
@@ -557,7 +575,7 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
                    f"phi={np.round(np.degrees(near.phi), 2).tolist()} deg")
     raise NoSolutionError(
         f"target {wanted} with payload {payload} kg is not reachable with gauge pressures "
-        f"0..{pressure_max / 1e3:g} kPa; nearest reachable pose: {nearest} at pressures "
+        f"{np.min(floor) * P_MAX_GAUGE / 1e3:g}..{pressure_max / 1e3:g} kPa; nearest reachable pose: {nearest} at pressures "
         f"{np.round(near.pressures / 1e3, 1).tolist()} kPa")
 
 

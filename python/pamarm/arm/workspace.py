@@ -136,18 +136,21 @@ tests/test_reach_cosim.py)."""
 
 TARGET_KINDS = {"near": (0.02, 0.1), "mid": (0.05, 0.25), "large": (0.2, 0.6),
                 "far side": (0.1, 0.4), "boundary": (0.05, 0.25)}
-"""Target kinds in turn and their gauge pressure range (fractions of P_MAX_GAUGE)."""
+"""Target kinds in turn and their gauge pressure range (fractions of the range from the PAM's
+dead band to P_MAX_GAUGE)."""
 
 
 def spread_targets(model, count: int, seed: int = TARGET_SEED, payload: float = 0.0) -> list:
     """`count` reachable tips (m) with their kind, [(kind, tip)], the TARGET_KINDS in turn:
     equilibria (forward statics, Seed Eqs. 5.21-5.22) of random gauge pressures on one or
-    two PAMs per section; "far side": the proximal section bent against the distal ones;
-    "boundary": a PAM at P_MAX_GAUGE (621 kPa). Pressure draws without an equilibrium are
-    skipped, so the list depends on the model and the seed only."""
+    two PAMs per section, drawn as fractions of the range above each PAM's dead band; "far
+    side": the proximal section bent against the distal ones; "boundary": a PAM at
+    P_MAX_GAUGE (621 kPa). Pressure draws without an equilibrium are skipped, so the list
+    depends on the model and the seed only."""
     require_integer("count", count, 0)
     rng = np.random.default_rng(seed)
     n = model.n_q
+    floor = np.repeat([float(p.deadband_pressure) for p in model.pams], PAMS_PER_SECTION)
     targets = []
     while len(targets) < count:
         kind = list(TARGET_KINDS)[len(targets) % len(TARGET_KINDS)]
@@ -158,7 +161,9 @@ def spread_targets(model, count: int, seed: int = TARGET_SEED, payload: float = 
             pams = rng.choice(PAMS_PER_SECTION, size=int(rng.integers(1, 3)), replace=False)
             if kind == "far side":
                 pams = [first] if i == 0 else [(first + 1 + int(rng.integers(2))) % PAMS_PER_SECTION]
-            pressures[PAMS_PER_SECTION * i + np.asarray(pams)] = rng.uniform(low, high, len(pams)) * P_MAX_GAUGE
+            chosen = PAMS_PER_SECTION * i + np.asarray(pams)
+            fractions = rng.uniform(low, high, len(pams))
+            pressures[chosen] = floor[chosen] + fractions * (P_MAX_GAUGE - floor[chosen])
         if kind == "boundary":
             pressures[int(np.argmax(pressures))] = P_MAX_GAUGE
         try:

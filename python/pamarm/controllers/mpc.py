@@ -74,8 +74,8 @@ class MpcSettings:
     (move blocking, move_blocks: the first moves one sample each, the later ones longer),
     prediction stages per sample (substeps),
     pressure-loop time constant (s), prediction model, Bryson scales (tip m, pressure Pa,
-    set-point change Pa per sample), set-point range (gauge Pa; pressure_min None: the
-    plant's dead band, RtiMpc.pressure_min; pressure_max capped at the plant's supply,
+    set-point change Pa per sample), set-point range (gauge Pa; pressure_min None: each
+    PAM's dead band, ActuatedArm.pressure_floor, a value one floor for all; pressure_max capped at the plant's supply,
     RtiMpc.pressure_max), the trust region of one
     SQP step (largest set-point change, Pa), payload-estimate filter time (s), QP solver,
     SQP iterations at the first sample (later samples take one)."""
@@ -208,15 +208,6 @@ class Prediction:
         return r0.ravel(), g_m.ravel()
 
 
-def dead_band(plant: ActuatedArm) -> float:
-    """The largest dead-band pressure of the plant's PAMs (gauge Pa; Seed Eq. 2.3): below it
-    a PAM's pressure term is zero, so its set point moves the arm only through the bladder
-    law's pressure slope and the Gauss-Newton step sees almost no gradient (measured: with
-    a 187 kPa dead band and a 0 kPa floor the far start of tests/test_mpc.py ends 365 mm
-    off the circle). The MPC's default set-point floor."""
-    return max(float(p.deadband_pressure) for p in plant.model.pams)
-
-
 class RtiMpc:
     """The real-time-iteration MPC: `solve(time, x)` gives the set points (gauge Pa) for the
     measured plant state x = [q; qd; p (absolute Pa); ...] at `time`, tracking `target`
@@ -232,12 +223,13 @@ class RtiMpc:
             raise InputError("target", type(target).__name__, "a target with positions(times)")
         self.plant, self.target, self.settings = plant, target, settings
         self.n, self.layout = plant.n, plant.layout
-        self.pressure_min = dead_band(plant) if settings.pressure_min is None \
-            else settings.pressure_min
+        self.pressure_min = plant.pressure_floor if settings.pressure_min is None \
+            else np.full(self.n, float(settings.pressure_min))
         self.pressure_max = min(settings.pressure_max, plant.pressure_limit)
-        if not self.pressure_min < self.pressure_max:
+        if not np.all(self.pressure_min < self.pressure_max):
             raise InputError("pressure_max", settings.pressure_max, f"a gauge pressure above "
-                             f"pressure_min ({self.pressure_min:g} Pa, the PAMs' dead band)")
+                             f"pressure_min ({np.max(self.pressure_min):g} Pa; default: the "
+                             f"PAMs' dead bands)")
         self.prediction = Prediction(plant, settings, compiled)
         self.prediction.functions            # generated and compiled now, not in the first sample
         self.decay = float(np.exp(-settings.step / settings.time_constant))
@@ -400,8 +392,8 @@ class RtiMpc:
         lower = np.maximum(self.pressure_min / PRESSURE_UNIT - held, -limit).ravel()
         upper = np.minimum(self.pressure_max / PRESSURE_UNIT - held, limit).ravel()
         dz = self._qp(0.5 * (H + H.T), g, lower, upper)
-        self.u = np.clip((u + self.blocking @ dz) * PRESSURE_UNIT, self.pressure_min,
-                         self.pressure_max).reshape(N, n)
+        self.u = np.clip((u + self.blocking @ dz).reshape(N, n) * PRESSURE_UNIT,
+                         self.pressure_min, self.pressure_max)
         self.q = self.q + condensed.q_offsets + condensed.q_gains @ dz
 
     def advance(self):

@@ -10,8 +10,11 @@ with the chambers on the plant's set-point loop dp/dt = (u - p) / tau. On this m
 reach separates into three exact solves:
 
 - the end: the target's minimum-pressure equilibrium, min sum P subject to the balance and
-  the tip (pamarm.arm.statics.inverse_statics, IPOPT on 18 variables);
-- the chambers: each pressure on the minimum-jerk path from its start to its end value (the
+  the tip, every chamber at least at its PAM's dead band (pamarm.arm.statics.inverse_statics,
+  IPOPT on 18 variables; ActuatedArm.pressure_floor);
+- the chambers: a chamber below its dead band is filled to it in the first interval (no
+  force: the arm hardly moves), then each pressure follows the minimum-jerk path from its
+  start (or its dead band) to its end value (the
   quintic smooth step, which minimizes the integral of the squared third derivative among
   paths at rest in rate and acceleration at both ends; Flash and Hogan 1985), completed one
   interval before the end; the set points are the loop inverted exactly from node to node,
@@ -86,9 +89,12 @@ class EquilibriumReach:
         started = time.perf_counter()
         statics = inverse_statics(plant.model, tip=target.tip, payload=plant.payload,
                                   start=None if warm is None else warm.statics,
-                                  pressure_max=plant.pressure_limit)
+                                  pressure_max=plant.pressure_limit,
+                                  pressure_min=plant.pressure_floor)
         times = np.linspace(0.0, target.duration, N + 1)
-        ramp = minimum_jerk(x0[layout.p], statics.pressures + P_ATM, np.arange(N + 1) / (N - 1))
+        start = np.maximum(x0[layout.p], plant.pressure_floor + P_ATM)
+        ramp = minimum_jerk(start, statics.pressures + P_ATM, np.arange(N + 1) / (N - 1))
+        ramp[0] = x0[layout.p]
         decay = float(np.exp(-target.duration / N / plant.pressure_time_constant))
         commands, pressures = loop_setpoints(ramp, decay, plant.pressure_limit)
         poses = self._equilibria(x0[layout.q], pressures, statics)

@@ -527,9 +527,14 @@ class ReachProblem:
         return np.concatenate(lower) / self.scales, np.concatenate(upper) / self.scales
 
     def _command_bounds(self):
+        """Scaled bounds (n, 1) of a command: the spool within [-1, 1], or a set point from
+        its PAM's dead band (ActuatedArm.pressure_floor: below it a set point moves the arm
+        only through the bladder law) to 621 kPa gauge."""
+        n = self.n
         if self.controls == "valve":
-            return -1.0, 1.0
-        return P_ATM / SCALE_P, (P_ATM + P_MAX_GAUGE) / SCALE_P
+            return -np.ones((n, 1)), np.ones((n, 1))
+        low = (P_ATM + self.plant.pressure_floor) / SCALE_P
+        return low[:, None], np.full((n, 1), (P_ATM + P_MAX_GAUGE) / SCALE_P)
 
     def _pack(self, Z, ZC, AC, U, T):
         """The NLP vector; of the collocation states ZC only the interior ones are variables."""
@@ -683,7 +688,8 @@ class ReachProblem:
         x0 = np.asarray(x0, dtype=float)
         if x0.size != self.scales.size:
             raise InputError("x0", x0.size, f"{self.scales.size} states")
-        statics = inverse_statics(self.plant.model, tip=target.tip, payload=self.plant.payload)
+        statics = inverse_statics(self.plant.model, tip=target.tip, payload=self.plant.payload,
+                                  pressure_min=self.plant.pressure_floor)
         self._continued_from = 0                     # `progress` counts this solve's starts
         if warm is not None and warm.solution is not None:
             trajectory, stats = self._solve_from(target, x0, statics, warm=warm)
@@ -723,9 +729,9 @@ class ReachProblem:
         lbZ[:, 0] = ubZ[:, 0] = x0 / self.scales
         u_low, u_high = self._command_bounds()
         lbx = self._pack(lbZ, np.tile(lower[:, None], (1, N * d)), np.full((n, N * d), -np.inf),
-                         np.full((n, N), u_low), 0.2 * target.duration)
+                         np.broadcast_to(u_low, (n, N)), 0.2 * target.duration)
         ubx = self._pack(ubZ, np.tile(upper[:, None], (1, N * d)), np.full((n, N * d), np.inf),
-                         np.full((n, N), u_high), 5.0 * target.duration)
+                         np.broadcast_to(u_high, (n, N)), 5.0 * target.duration)
         p = self._parameters(target)
         result, stats, seconds = solve_nlp(self, "reach", lbx, ubx, p, warm, lambda: start)
         Z, _, _, U, T = self._unpack(np.asarray(result["x"]).ravel())

@@ -184,7 +184,7 @@ def _mpc_settings(scenario: Scenario, name: str, options: dict, time_constant: f
                 "pressure_max": value("pressure_max", "Pa", "621kPa"),
                 "step_limit": value("step_limit", "Pa", "50kPa"),
                 "estimate_time": value("estimate_time", "s", "100ms")}
-    if "pressure_min" in options:   # else the plant's dead band (controllers.mpc.dead_band)
+    if "pressure_min" in options:   # else each PAM's dead band (ActuatedArm.pressure_floor)
         keywords["pressure_min"] = value("pressure_min", "Pa", "0kPa")
     for key in ("horizon", "moves", "initial_iterations", "substeps", "model", "qp_solver"):
         if key in options:

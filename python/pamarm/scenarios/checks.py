@@ -150,7 +150,8 @@ def check_optimization(scenario: Scenario) -> "ActuatedArm":
                                 "a tip_position target (section_angles targets are not optimized)")
         try:
             inverse_statics(plant.model, tip=target["tip_position"], payload=plant.payload,
-                            pressure_max=plant.pressure_limit)
+                            pressure_max=plant.pressure_limit,
+                            pressure_min=plant.pressure_floor)
         except NoSolutionError as error:
             raise ScenarioError(scenario.path, f"{target['key']}.tip_position", target["tip_position"],
                                 f"a tip (m) the arm can hold: {error}") from None
@@ -183,7 +184,8 @@ def check_mpc_targets(scenario: Scenario) -> None:
         for time, point in zip(times, target.positions(times)):
             try:
                 inverse_statics(plant.model, tip=point, payload=plant.payload,
-                                pressure_max=plant.pressure_limit)
+                                pressure_max=plant.pressure_limit,
+                                pressure_min=plant.pressure_floor)
             except NoSolutionError as error:
                 raise ScenarioError(scenario.path, f"blocks.{block.name}.target", block.options["target"],
                                     f"a circle the arm can hold at rest; at t={time:g} s its "

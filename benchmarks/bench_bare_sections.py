@@ -17,8 +17,8 @@ Variants of the bare section:
   unloaded curl past 180 deg set the unloaded ratio?);
 * tube bending: the latex tubes' own bending stiffness, E_1I (pi/4)(R0^4 - (R0 - t0)^4)
   theta^2 / (2 L_j) per PAM, no fitted number;
-* the arm PAM's dead band (issue 16 item 4, 186 kPa from the Ch. 3 statements) in both
-  arms;
+* no dead band: the arm PAM without its 186.8 kPa Ch. 3 dead band (the preset before issue
+  16 item 4) in both arms;
 * stronger tubes: the baseline with pam_confinement far above Ch. 5's (what Ch. 6 would
   need; a diagnosis, not a calibration);
 * K sub-segments (+ tube bending): every bare section as K constant-curvature arcs of
@@ -55,13 +55,15 @@ from pamarm.pam.actuator import actuator_force
 
 LOADS = (0.0, 0.25)
 
-DEADBAND = 186.0e3
-"""Pa: the arm PAM's dead band derived from the Ch. 3 statements (docs/arm_statics.md); the
-preset has 0."""
+NO_DEADBAND = 0.0
+"""Pa: the arm PAM's dead band of the comparison row (the preset's is 186.8 kPa, derived from
+the Ch. 3 statements, docs/arm_statics.md)."""
 
 STRONGER_TUBES = (150.0, 600.0)
-"""pam_confinement values far above the Ch. 5 calibration (13), run to show how strong the
+"""pam_confinement values far above the Ch. 5 calibration (14), run to show how strong the
 bare tubes would have to be for the Ch. 6 ratios; a diagnosis, not a fit."""
+
+DEFAULT_CONFINEMENT = default_arm(1).sections[0].pam_confinement
 
 
 class SubsegmentArm:
@@ -237,9 +239,8 @@ def main():
                 ("tube bending", {"tube_bending": True}),
                 ("2 sub-segments + tube bending", {"segments": 2, "tube_bending": True}),
                 ("3 sub-segments + tube bending", {"segments": 3, "tube_bending": True}),
-                (f"the arm PAM's Ch. 3 dead band, {DEADBAND / 1e3:g} kPa (both arms)",
-                 {"pam_deadband": DEADBAND})]
-    print("variant | bare 500 g at the default c = 13 (deg) | c (Ch. 5) | bare 0 / 500 / 1134 g (deg) | bare area 0 / 250 g (cm^2) | "
+                ("no dead band (P_DB = 0, both arms)", {"pam_deadband": NO_DEADBAND})]
+    print(f"variant | bare 500 g at the default c = {DEFAULT_CONFINEMENT:g} (deg) | c (Ch. 5) | bare 0 / 500 / 1134 g (deg) | bare area 0 / 250 g (cm^2) | "
           "ratio unloaded (sweep mean) | ratio 0 g, 250 g (s = 0.091) | unconverged")
     for name, options, confinement in [(n, o, None) for n, o in variants] + [
             (f"baseline at c = {c:g} (not Ch. 5: what Ch. 6 would take)", {}, c)

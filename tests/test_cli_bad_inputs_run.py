@@ -62,7 +62,7 @@ CASES = [
      ('build = { preset = "small_contractile_1cm" }', 'build = { preset = "small_contractile_1cm", nosuch = 3 }'),
      [], ["case.toml: components.chamber.build.nosuch=3", "a build keyword of pam_chamber"]),
     ("unknown-arm-build-key", "run", REACH,
-     ("damping = 50.0, slack = false", "damping = 50.0, nosuch = 1, slack = false"),
+     ("damping = 50.0\n", "damping = 50.0\nnosuch = 1\n"),
      [], ["components.arm.build.nosuch=1", "arm build keys"]),
     ("bad-build-value", "run", VALVE,
      ('build = { preset = "small_contractile_1cm" }', 'build = { preset = "nosuch" }'), [],

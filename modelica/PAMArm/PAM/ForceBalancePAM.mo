@@ -2,7 +2,7 @@ within PAMArm.PAM;
 model ForceBalancePAM "PAM force balance with a polynomial bladder law (Seed Eqs. 2.3-2.12, 3.2, 5.1)"
   extends PAMArm.PAM.PartialPAM;
   import PAMArm.Units;
-  parameter Units.Pressure P_DB = 0 "Dead-band pressure (deadband_pressure, Seed Eq. 2.3)";
+  parameter Units.Pressure P_DB = 186800 "Dead-band pressure (deadband_pressure, Seed Eq. 2.3; the arm PAM's, derived from the seed's Ch. 3 statements)";
   parameter Units.Pressure deadband_width = 1e3 "Width of the smooth dead-band transition of P'";
   parameter Boolean thickness_term = false "Include the non-constant-thickness pressure term of Seed Eq. 2.4 (false = Eq. 3.2 form)";
   parameter Units.Stress E1I = 1305000 "Bladder law intercept, power 1 (stress_intercepts[1], Seed Eq. 2.12)";

@@ -16,13 +16,16 @@ from pamarm.controllers.box_qp import solve_box_qp
 from pamarm.controllers.mpc import MpcSettings, Prediction, RtiMpc, move_blocks
 from pamarm.controllers.targets import CircleTarget
 from pamarm.errors import InputError, PamarmError
+from pamarm.pam.force_balance import DEADBAND_WIDTH
 from pamarm.plant import ActuatedArm
 from pamarm.scenarios import load_scenario
 from pamarm.scenarios.runner import run_scenario
 from pamarm.units import P_ATM
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "mpc_track.toml"
-PRESSURES = np.array([40e3, 10e3, 0.0, 0.0, 30e3, 5e3, 20e3, 0.0, 45e3])
+FLOOR = ActuatedArm.from_build(ArmBuild()).pressure_floor
+PRESSURES = FLOOR + np.array([40e3, 10e3, 0.0, 0.0, 30e3, 5e3, 20e3, 0.0, 45e3])
+"""Gauge pressures of the test pose: above each PAM's dead band (its pressure_floor)."""
 
 
 @pytest.fixture(scope="module")
@@ -165,19 +168,21 @@ def test_a_sample_holds_its_set_points_over_its_prediction_stages(plant, pose):
     assert np.all(mpc.block_starts % 2 == 0)
 
 
-def test_the_set_point_floor_is_each_pams_dead_band(plant, pose):
-    """pressure_min None (the default): each PAM's dead band, below which a set point moves
-    the arm only through the bladder law (186.8 kPa for the preset, pamarm.pam.studies.
-    ch3_deadband; per section as build parameters); a given pressure_min wins for all."""
+def test_the_set_point_floor_is_the_top_of_each_pams_dead_band(plant, pose):
+    """pressure_min None (the default): each PAM's pressure_floor, the top of its dead band's
+    smooth corner, P_DB + DEADBAND_WIDTH (186.8 + 1 kPa for the preset, pamarm.pam.studies.
+    ch3_deadband; per section as build parameters), 0 without a dead band; below it a set
+    point moves the arm only through the bladder law. A given pressure_min wins for all."""
     target = CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0)
     preset = plant.model.pams[0].deadband_pressure
     assert preset == pytest.approx(186.8e3, abs=100.0)
-    assert np.array_equal(RtiMpc(plant, target).pressure_min, np.full(plant.n, preset))
-    floors = {1: 0.0, 2: 120e3, 3: preset}
+    assert np.array_equal(RtiMpc(plant, target).pressure_min,
+                          np.full(plant.n, preset + DEADBAND_WIDTH))
+    bands = {1: 0.0, 2: 120e3, 3: preset}
     banded = ActuatedArm.from_build(ArmBuild(parameters={
-        f"section[{i}].pam.deadband_pressure": value for i, value in floors.items()}))
+        f"section[{i}].pam.deadband_pressure": value for i, value in bands.items()}))
     mpc = RtiMpc(banded, target)
-    expected = np.repeat(list(floors.values()), 3)
+    expected = np.repeat([0.0, 120e3 + DEADBAND_WIDTH, preset + DEADBAND_WIDTH], 3)
     assert np.array_equal(mpc.pressure_min, expected)
     x = np.concatenate([pose.q, np.zeros(plant.n), PRESSURES + P_ATM, np.zeros(plant.n)])
     assert np.all(mpc.solve(0.0, x) >= expected)

@@ -130,11 +130,13 @@ def test_the_compiled_balance_equals_the_virtual_machine(plant):
 
 
 def test_the_inverse_statics_warm_start_reaches_the_cold_solution(plant, targets):
-    tip = np.asarray(targets[11][1])
-    first = inverse_statics(plant.model, tip=tip, payload=plant.payload)
+    """As the plan solves it: every chamber at least at its dead band (pressure_floor)."""
+    tip, floor = np.asarray(targets[11][1]), plant.pressure_floor
+    first = inverse_statics(plant.model, tip=tip, payload=plant.payload, pressure_min=floor)
     moved = tip + [0.0, 0.005, 0.0]
-    cold = inverse_statics(plant.model, tip=moved, payload=plant.payload)
-    warm = inverse_statics(plant.model, tip=moved, payload=plant.payload, start=first)
+    cold = inverse_statics(plant.model, tip=moved, payload=plant.payload, pressure_min=floor)
+    warm = inverse_statics(plant.model, tip=moved, payload=plant.payload, start=first,
+                           pressure_min=floor)
     assert warm.iterations < cold.iterations
     assert np.allclose(warm.pressures, cold.pressures, atol=10.0)
     assert np.linalg.norm(warm.tip - moved) < 1e-6
@@ -175,5 +177,6 @@ def test_the_plan_keeps_to_the_pressures_its_supply_gives():
     curled = forward_statics(low.model, np.array([600e3, 0.0, 0.0] * 3), low.payload).tip
     needs = inverse_statics(low.model, tip=curled, payload=low.payload)
     assert np.max(needs.pressures) > 300e3                     # the curl needs more than 300 kPa
-    with pytest.raises(NoSolutionError, match="0..300 kPa; nearest reachable pose"):
+    with pytest.raises(NoSolutionError, match=f"{low.pressure_floor.min() / 1e3:g}..300 kPa; "
+                                              f"nearest reachable pose"):
         problem.solve(ReachTarget(tuple(curled), 2.0))

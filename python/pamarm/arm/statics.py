@@ -527,17 +527,20 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
         return float(np.max(np.abs(balance._evaluate_residual(q, P, payload))))
 
     def holding(q, P, success=True):
-        """The solution if (q, P) is an equilibrium at the target pose, else None."""
-        residual = residual_of(q, P)
+        """The solution if (q, P) is an equilibrium at the target pose, else None. q is
+        first re-balanced by Newton at P: the pressures are clipped to their bounds (IPOPT
+        relaxes them), which at a floor above a dead band, where the force has its full
+        slope, moves the balance by some 5e-6 N."""
+        q, _, _, residual = balance.solve(P, payload, q)
         pose_error = float(np.max(np.abs(np.asarray(problem.pose(q)).ravel() - target)))
         if success and residual <= 1e3 * balance.tolerance and pose_error < 1e-6:
             return replace(balance.solution(q, P, payload, True, problem.iterations, residual),
                            multipliers=problem.multipliers)
         return None
 
-    def minimum_pressure(q0, p0, multipliers, top):
-        """(the minimum-pressure equilibrium below top * P_MAX_GAUGE or None, the
-        least-squares pose (q, P) where there is none)."""
+    def minimum_pressure(q0, p0, multipliers, top, floor):
+        """(the minimum-pressure equilibrium between floor and top (fractions of
+        P_MAX_GAUGE) or None, the least-squares pose (q, P) where there is none)."""
         q, P, success = problem.solve(target, payload, q0, p0, 1.0, multipliers, top, floor)
         solution = holding(q, P, success)
         if solution is not None:
@@ -555,12 +558,21 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
 
     # Solved within 621 kPa first, whatever pressure_max: a tighter bound changes IPOPT's
     # path and can end in another, worse local minimum (spread target #3: sum P 366 kPa
-    # against 201 kPa); only a solution above pressure_max is solved again below it.
-    solution, near = minimum_pressure(q0, p0, multipliers, 1.0)
+    # against 201 kPa); only a solution above pressure_max is solved again below it. A cold
+    # solve with a floor is solved without it first, then from there with it (a fresh
+    # barrier, not that solution's multipliers: sum 1838 kPa against 2128 kPa on a spread
+    # target; from the hanging arm IPOPT within the floor ends co-contracted, every PAM near
+    # 390 kPa, sum 3478 kPa).
+    staged = start is None and np.any(floor > 0.0)
+    first = np.zeros_like(floor) if staged else floor
+    solution, near = minimum_pressure(q0, p0, multipliers, 1.0, first)
     if top < 1.0 and (solution is None or np.max(solution.pressures) > pressure_max):
         start_q, start_p = (q0, p0) if solution is None else \
             (solution.q, solution.pressures / P_MAX_GAUGE)
-        solution, near = minimum_pressure(start_q, np.minimum(start_p, top), None, top)
+        solution, near = minimum_pressure(start_q, np.minimum(start_p, top), None, top, first)
+    if staged and solution is not None:
+        solution, near = minimum_pressure(solution.q, solution.pressures / P_MAX_GAUGE,
+                                          None, top, floor)
     if solution is not None:
         return solution
     q_near, P_near = near
@@ -575,7 +587,8 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
                    f"phi={np.round(np.degrees(near.phi), 2).tolist()} deg")
     raise NoSolutionError(
         f"target {wanted} with payload {payload} kg is not reachable with gauge pressures "
-        f"{np.min(floor) * P_MAX_GAUGE / 1e3:g}..{pressure_max / 1e3:g} kPa; nearest reachable pose: {nearest} at pressures "
+        f"{np.min(floor) * P_MAX_GAUGE / 1e3:g}..{pressure_max / 1e3:g} kPa; nearest reachable "
+        f"pose: {nearest} at pressures "
         f"{np.round(near.pressures / 1e3, 1).tolist()} kPa")
 
 

@@ -232,9 +232,12 @@ def test_a_crawling_static_cold_solve_continues_with_the_coupled_hessian():
     """The "up" reach of the seed's three-section arm ((0, -3, -4) cm from the hanging tip)
     from the blend guess: the static Hessian alone crawls past IPOPT's 300 iterations
     (docs/design/optimize.md); the solve continues from its last iterate with the coupled
-    Hessian and reaches the target."""
+    Hessian and reaches the target. On the arm PAM without its dead band, where the crawl
+    was measured (with the dead band this reach converges in 154 iterations)."""
+    from pamarm.pam.presets import load_preset
     from pamarm.plant import ActuatedArm
-    plant = ActuatedArm(ArmModel(default_arm(3), damping=DEFAULT_DAMPING))
+    bare_law = load_preset("small_contractile_1cm").replace(deadband_pressure=0.0)
+    plant = ActuatedArm(ArmModel(default_arm(3), damping=DEFAULT_DAMPING, pams=[bare_law] * 3))
     hanging = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
     problem = ReachProblem(plant, 50, 2, guess="blend")
     trajectory = problem.solve(ReachTarget(tuple(hanging + [0.0, -0.03, -0.04]), duration=2.0))

@@ -545,16 +545,18 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
         solution = holding(q, P, success)
         if solution is not None:
             return solution, None
-        q_near, P_near, _ = problem.solve(target, payload, q, P / P_MAX_GAUGE, 0.0, top=top,
-                                          floor=floor)
-        if holding(q_near, P_near) is None:
-            return None, (q_near, P_near)
-        # The least-squares pose is the target: reachable, and the minimum-pressure solve
-        # restarted at that equilibrium (with slack PAMs the hanging start can stall), or
-        # that equilibrium itself when the restart stalls too.
-        q_min, P_min, success = problem.solve(target, payload, q_near, P_near / P_MAX_GAUGE, 1.0,
+        if holding(q, P) is None:
+            q, P, _ = problem.solve(target, payload, q, P / P_MAX_GAUGE, 0.0, top=top,
+                                    floor=floor)
+            if holding(q, P) is None:
+                return None, (q, P)
+        # An equilibrium at the target (IPOPT stopped short of the minimum there, or the
+        # least-squares pose is the target; with slack PAMs the hanging start can stall):
+        # the minimum-pressure solve restarted there, or that equilibrium itself when the
+        # restart stalls too.
+        q_min, P_min, success = problem.solve(target, payload, q, P / P_MAX_GAUGE, 1.0,
                                               top=top, floor=floor)
-        return holding(q_min, P_min, success) or holding(q_near, P_near), None
+        return holding(q_min, P_min, success) or holding(q, P), None
 
     # Solved within 621 kPa first, whatever pressure_max: a tighter bound changes IPOPT's
     # path and can end in another, worse local minimum (spread target #3: sum P 366 kPa

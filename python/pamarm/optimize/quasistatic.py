@@ -223,8 +223,9 @@ class QuasiStaticReach:
         n, K, N = self.n, self.intervals * self.degree, self.intervals
         lower, upper = q_limits(self.plant.model)
         p_low, p_high = P_ATM / SCALE_P, (P_ATM + P_MAX_GAUGE) / SCALE_P
+        u_low = (P_ATM + self.plant.pressure_floor)[:, None] / SCALE_P   # dead bands
         return (self._pack(np.tile(lower[:, None] / SCALE_Q, (1, K)), np.full((n, K), p_low),
-                           np.full((n, N), p_low)),
+                           np.tile(u_low, (1, N))),
                 self._pack(np.tile(upper[:, None] / SCALE_Q, (1, K)), np.full((n, K), p_high),
                            np.full((n, N), p_high)))
 
@@ -247,12 +248,12 @@ class QuasiStaticReach:
         decay = np.exp(-duration / N / self.plant.pressure_time_constant)
         U = (nodes[:, 1:] - decay * nodes[:, :-1]) / (1.0 - decay)
         U[:, -1] = nodes[:, -1]
-        U = np.clip(U, P_ATM, P_ATM + P_MAX_GAUGE)
+        U = np.clip(U, P_ATM + self.plant.pressure_floor[:, None], P_ATM + P_MAX_GAUGE)
         return Q, PP / SCALE_P, U / SCALE_P
 
     def solve(self, target, x0=None, warm=None):
         """Solve for a ReachTarget (tip and duration; no orientation, angles or waypoints)
-        from x0 (default: hanging at rest, zero gauge pressure; only its q and p are used:
+        from x0 (default: hanging at rest, ActuatedArm.hanging_state; only its q and p are used:
         on the slow mechanics the rates follow from them). warm: a previous
         OptimalTrajectory of this problem (primal and dual start, small barrier parameter).
         Raises NoSolutionError, with the nearest reachable pose, for an unreachable target."""
@@ -264,7 +265,8 @@ class QuasiStaticReach:
         lbx, ubx = self._bounds()
         parameters = np.concatenate([target.tip, [target.duration], q0 / SCALE_Q, p0 / SCALE_P])
         statics = None if warm is not None and warm.solution is not None else \
-            inverse_statics(plant.model, tip=target.tip, payload=plant.payload)
+            inverse_statics(plant.model, tip=target.tip, payload=plant.payload,
+                            pressure_min=plant.pressure_floor)
         result, stats, seconds = solve_nlp(
             self, "quasi_static", lbx, ubx, parameters, warm,
             lambda: self._pack(*self.initial_guess(q0, p0, statics, target.duration)), _WARM)
@@ -281,7 +283,8 @@ class QuasiStaticReach:
             solution={k: np.asarray(result[k]).ravel() for k in ("x", "lam_x", "lam_g")})
         if not trajectory.success:
             if statics is None:
-                statics = inverse_statics(plant.model, tip=target.tip, payload=plant.payload)
+                statics = inverse_statics(plant.model, tip=target.tip, payload=plant.payload,
+                                          pressure_min=plant.pressure_floor)
             raise not_converged(trajectory, stats, statics)
         return trajectory
 

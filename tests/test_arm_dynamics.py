@@ -11,8 +11,12 @@ from pamarm.arm.dynamics import ArmModel, kinetic_lumping_ratio
 from pamarm.arm.kinematics import bending_vector
 from pamarm.arm.ossicles import ossicle_moment, ossicle_potential
 from pamarm.errors import InputError
+from pamarm.pam.presets import load_preset
 
 RNG = np.random.default_rng(11)
+DEADBAND = load_preset("small_contractile_1cm").deadband_pressure
+"""The arm PAM's dead band (gauge Pa, Seed Eq. 2.3): below it a PAM gives no pressure force,
+so the working pressures here are the dead band plus an effective pressure."""
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +68,7 @@ def test_gravity_is_gradient_of_potential(model):
 def test_ode_satisfies_euler_lagrange_by_finite_differences(model):
     """d/dt (dT/dqd) - dT/dq + G = -F along the ODE's own motion (independent of C)."""
     n, payload = model.n_q, 0.05
-    pressure = RNG.uniform(0, 2e5, n)
+    pressure = DEADBAND + RNG.uniform(0, 2e5, n)
     u = np.concatenate([pressure, [payload]])
     q, qd = RNG.uniform(-0.02, 0.01, n), RNG.normal(0, 0.1, n)
     qdd = np.array(model.ode(np.concatenate([q, qd]), u)).ravel()[n:]
@@ -92,7 +96,7 @@ def test_ode_equals_mass_matrix_solve_with_christoffel_coriolis(arm):
     model = ArmModel(arm, damping=0.3, divider_rotation=True)
     n = model.n_q
     q, qd = RNG.uniform(-0.02, 0.01, n), RNG.normal(0, 0.1, n)
-    pressure = RNG.uniform(0, 3e5, n)
+    pressure = DEADBAND + RNG.uniform(0, 3e5, n)
     xdot = np.array(model.ode(np.concatenate([q, qd]), np.concatenate(
         [pressure, [arm.payload_mass]]))).ravel()
     rhs = -np.array(model.pam_forces(q, pressure)).ravel() - 0.3 * qd \
@@ -106,7 +110,7 @@ def test_conservative_run_conserves_total_energy(arm, model):
     """Constant pressures, no damping, ossicles engaged mid-run: T + V + int F dL constant."""
     n = model.n_q
     pressure = np.zeros(n)
-    pressure[[0, 4, 8]] = [60e3, 40e3, 30e3]
+    pressure[[0, 4, 8]] = DEADBAND + np.array([60e3, 40e3, 30e3])
     u = ca.DM(list(pressure) + [arm.payload_mass])
     x = ca.SX.sym("x", 2 * n)
     work = ca.SX.sym("w")
@@ -163,7 +167,7 @@ def test_hanging_arm_at_zero_pressure_is_a_stable_equilibrium(arm, model):
 def test_pressurizing_one_pam_bends_its_section_toward_it(arm, model, section, pam):
     n = model.n_q
     pressure = np.zeros(n)
-    pressure[3 * section + pam] = 80e3
+    pressure[3 * section + pam] = DEADBAND + 80e3
     q, residual, _ = _equilibrium(model, pressure, arm.payload_mass, np.zeros(n))
     assert np.abs(residual).max() < 1e-9
     angles = np.array(model.section_angles(q)).ravel()
@@ -197,7 +201,7 @@ def test_ossicle_potential_zero_below_limit_and_smooth():
 def test_ossicles_limit_bending_under_load(arm):
     n = arm.n_q
     pressure = np.zeros(n)
-    pressure[1] = 250e3
+    pressure[1] = DEADBAND + 250e3
     bent = {}
     for ossicles in (True, False):
         description = arm.replace(sections=tuple(s.replace(ossicles=ossicles)

@@ -18,6 +18,10 @@ from pamarm.pam.models import force
 from pamarm.pam.presets import load_preset
 from pamarm.units import G_STANDARD
 
+DEADBAND = load_preset("small_contractile_1cm").deadband_pressure
+"""The arm PAM's dead band (gauge Pa, Seed Eq. 2.3): below it a PAM gives no pressure force,
+so the bending pressures here are the dead band plus an effective pressure."""
+
 
 @pytest.fixture(scope="module")
 def one():
@@ -53,7 +57,7 @@ def test_jacobian_is_the_hessian_of_the_total_potential(three):
     balance = static_balance(three)
     rng = np.random.default_rng(3)
     q = rng.uniform(-0.01, 0.005, 9)
-    P = rng.uniform(0.0, 3e5, 9)
+    P = DEADBAND + rng.uniform(0.0, 3e5, 9)
     r, K = balance.evaluate(q, P, 0.2)
     h = 1e-7
     numeric = np.column_stack([(balance.evaluate(q + h * e, P, 0.2)[0]
@@ -66,7 +70,7 @@ def test_jacobian_is_the_hessian_of_the_total_potential(three):
 @pytest.mark.parametrize("active", [0, 1, 2])
 def test_pressurizing_one_pam_bends_the_section_towards_it(one, active):
     P = np.zeros(3)
-    P[active] = 150e3
+    P[active] = DEADBAND + 150e3
     solution = forward_statics(one, P, payload=0.05)
     assert solution.converged and solution.stable
     assert np.degrees(solution.theta[0]) > 10.0
@@ -77,15 +81,16 @@ def test_pressurizing_one_pam_bends_the_section_towards_it(one, active):
 
 
 def test_more_pressure_bends_further_and_load_bends_less(one):
-    angles = [forward_statics(one, [p, 0, 0], payload=0.1).theta[0] for p in (50e3, 100e3, 200e3)]
+    angles = [forward_statics(one, [DEADBAND + p, 0, 0], payload=0.1).theta[0]
+              for p in (50e3, 100e3, 200e3)]
     assert angles[0] < angles[1] < angles[2]
-    loaded = forward_statics(one, [100e3, 0, 0], payload=0.45).theta[0]
+    loaded = forward_statics(one, [DEADBAND + 100e3, 0, 0], payload=0.45).theta[0]
     assert loaded < angles[1]
 
 
 @pytest.mark.parametrize("n_sections, pressures", [
-    (1, [180e3, 0.0, 0.0]),
-    (3, [120e3, 0, 0, 0, 90e3, 0, 0, 0, 60e3]),
+    (1, [DEADBAND + 180e3, 0.0, 0.0]),
+    (3, [DEADBAND + 120e3, 0, 0, 0, DEADBAND + 90e3, 0, 0, 0, DEADBAND + 60e3]),
 ])
 def test_forward_then_inverse_statics_returns_the_pressures(n_sections, pressures, one, three):
     model = one if n_sections == 1 else three
@@ -97,7 +102,8 @@ def test_forward_then_inverse_statics_returns_the_pressures(n_sections, pressure
 
 
 def test_inverse_statics_to_a_tip_position(three):
-    forward = forward_statics(three, [0, 100e3, 0, 0, 0, 0, 80e3, 0, 0], payload=0.05)
+    forward = forward_statics(three, [0, DEADBAND + 100e3, 0, 0, 0, 0, DEADBAND + 80e3, 0, 0],
+                              payload=0.05)
     inverse = inverse_statics(three, tip=forward.tip, payload=0.05)
     assert inverse.tip == pytest.approx(forward.tip, abs=1e-7)
     assert np.all(inverse.pressures >= -1e-6) and np.all(inverse.pressures <= P_MAX_GAUGE)

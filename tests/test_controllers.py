@@ -11,18 +11,25 @@ from pamarm.controllers import (ControllerBlock, PayloadPlant, PressurePid, TipL
                                 design_lqr, equilibrium, linearize, loop_margins, lqr_report,
                                 pid_report, pressure_loop_plant, pressure_pid, tune_pressure_pid)
 from pamarm.errors import InputError
+from pamarm.pam.presets import load_preset
 from pamarm.pneumatics.valve import proportional_valve_flows
 from pamarm.plant import ActuatedArm
 from pamarm.units import P_ATM
 
 DT = 1e-3
+DEADBAND = load_preset("small_contractile_1cm").deadband_pressure
+"""The arm PAM's dead band (gauge Pa, Seed Eq. 2.3): the operating pressures are above it, the
+dead band plus an effective pressure, so that every PAM's pressure moves the arm."""
+NOMINAL = [DEADBAND + 200e3, DEADBAND + 100e3, DEADBAND + 100e3]
+"""Gauge pressures of the operating point: one PAM bending the section, two holding it."""
 
 
 @pytest.fixture(scope="module")
 def setup():
+    """The operating point from its pressures (forward statics); that its tip gives the same
+    point (inverse statics) is checked in test_equilibrium_is_a_rest_point_with_closed_valves."""
     plant = ActuatedArm(ArmModel(default_arm(1)))
-    target = forward_statics(plant.model, [200e3, 100e3, 100e3]).tip
-    point = equilibrium(plant, tip=target)
+    point = equilibrium(plant, pressures=NOMINAL)
     linear = linearize(plant, point)
     return plant, point, linear
 
@@ -49,7 +56,11 @@ def test_equilibrium_is_a_rest_point_with_closed_valves(setup):
     assert np.max(np.abs(xdot[layout.qd])) < 1e-6               # accelerations
     assert np.max(np.abs(xdot[layout.p])) == 0.0                # closed chambers
     assert np.max(np.abs(xdot[layout.s])) == 0.0                # spool at rest
-    assert np.allclose(point.x[layout.p] - P_ATM, [200e3, 100e3, 100e3], rtol=1e-6)
+    assert np.allclose(point.x[layout.p] - P_ATM, NOMINAL, rtol=1e-6)
+    # the tip target's minimum-pressure equilibrium is the same point
+    held = equilibrium(plant, tip=point.statics.tip)
+    assert np.allclose(held.x[layout.p] - P_ATM, NOMINAL, rtol=1e-6)
+    assert np.allclose(held.x[layout.q], point.x[layout.q], rtol=0, atol=1e-9)
 
 
 def test_linearization_matches_central_differences_of_the_ode(setup):
@@ -144,8 +155,10 @@ def test_pressure_pid_holds_set_point_on_nonlinear_plant_and_antiwindup_helps(se
     # the undamped arm swings and pumps the chambers: a few kPa remain, 3 % of the steps
     assert np.max(np.abs(error[-50:])) < 5e3
     assert np.max(np.abs(error[-50:])) < 0.1 * np.max(np.abs(error[:50]))
-    # a 4 bar step saturates the valve; back-calculation limits the overshoot
-    big = point.x[plant.layout.p] + np.array([-150e3, 350e3, 350e3]).clip(-point.statics.pressures)
+    # a 2 bar step saturates the valve; back-calculation limits the overshoot (the step ends
+    # below the supply, so that the set point is reachable and there is room to overshoot)
+    big = point.x[plant.layout.p] + np.array([-150e3, 200e3, 200e3]).clip(-point.statics.pressures)
+    assert np.all(big < plant.supply_pressure - 1e5)
     overshoot = []
     for tracking in (None, 1e6):
         controller = PressurePid(gains.kp, gains.ki, gains.kd, DT, n, tracking_time=tracking)
@@ -153,7 +166,7 @@ def test_pressure_pid_holds_set_point_on_nonlinear_plant_and_antiwindup_helps(se
                           measure=measure)
         assert np.nanmax(np.abs(run[["u11", "u12", "u13"]].to_numpy())) == pytest.approx(1.0)
         overshoot.append(np.max(run["p12"].to_numpy() - big[1]))
-    assert overshoot[0] < 0.5 * overshoot[1]
+    assert 0.0 < overshoot[0] < 0.5 * overshoot[1]
 
 
 def test_lqr_closed_loop_is_stable_with_margins(setup):

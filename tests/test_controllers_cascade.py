@@ -12,6 +12,7 @@ from pamarm.controllers import (Feedforward, PressureInversion, TrackingCascade,
                                 cascade_report, closed_loop, design_cascade, equilibrium,
                                 linearize)
 from pamarm.errors import InputError
+from pamarm.pam.presets import load_preset
 from pamarm.plant import ActuatedArm
 from pamarm.units import P_ATM
 
@@ -19,8 +20,12 @@ DT = 1e-3
 DAMPING = 2.0
 """N s/m per PAM: viscous braid and bladder friction, a few N s/m (docs/controllers.md)."""
 
-NOMINAL = [200e3, 100e3, 100e3] + [100e3] * 6
-"""Gauge pressures of the target pose: proximal section bent, tip 0.41 m out, 0.63 m down."""
+DEADBAND = load_preset("small_contractile_1cm").deadband_pressure
+"""The arm PAM's dead band (gauge Pa, Seed Eq. 2.3): below it a PAM gives no pressure force."""
+
+NOMINAL = [DEADBAND + p for p in [200e3, 100e3, 100e3] + [100e3] * 6]
+"""Gauge pressures of the target pose, the dead band plus an effective pressure on every PAM:
+proximal section bent, tip 0.41 m out, 0.64 m down."""
 
 
 @pytest.fixture(scope="module")

@@ -43,7 +43,7 @@ def test_json_carries_the_units_of_every_number(capsys):
 
 def test_force_accepts_units_and_lists(capsys):
     out = run_json(capsys, ["pam", "force", "--preset", "small_contractile_1cm",
-                            "--pressure", "80psi,552kPa", "--length", "27cm,250mm"])
+                            "--pressure", "80psi,551.6kPa", "--length", "27cm,250mm"])
     rows = out["rows"]
     assert len(rows) == 4 and rows[0]["pressure"] == pytest.approx(80 * 6894.757293168361)
     assert rows[0]["force"] == pytest.approx(rows[2]["force"], rel=1e-3)  # 80 psi = 551.6 kPa

@@ -95,7 +95,8 @@ def test_blocked_force_closed_form_eq_2_8_with_thickness_term():
 
 @pytest.mark.parametrize("name", ["small_contractile_1cm", "small_extensile_0p85cm", "thickness_study_b"])
 def test_bladder_removed_gives_gaylord(name):
-    base = load_preset(name)
+    # without the bladder no dead band either: P_DB is the bladder's resting stiffness (Eq. 2.3)
+    base = load_preset(name).replace(deadband_pressure=0.0)
     L = base.rest_length * np.linspace(0.85, 1.0, 7) if base.kind == "contractile" \
         else base.rest_length * np.linspace(1.0, 1.3, 7)
     reference = force(base, L, P_TEST, "gaylord")
@@ -218,7 +219,8 @@ def test_extensile_forces_are_negative(name):
 @pytest.mark.parametrize("name", ["small_contractile_1cm", "contractile_15p9mm",
                                   "large_extensile_2p5cm", "small_extensile_0p85cm"])
 def test_force_balance_and_mooney_rivlin_agree_in_sign_and_magnitude(name):
-    p = load_preset(name)
+    # Mooney-Rivlin has no dead band (Eq. 2.3): compare both laws on the same pressure term
+    p = load_preset(name).replace(deadband_pressure=0.0)
     span = (0.85, 1.0) if p.kind == "contractile" else (1.0, 1.15)
     L = p.rest_length * np.linspace(*span, 8)
     for P in (276e3, 552e3):

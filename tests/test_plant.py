@@ -7,6 +7,7 @@ import pytest
 from pamarm.arm.description import default_arm
 from pamarm.arm.dynamics import ArmModel
 from pamarm.errors import InputError
+from pamarm.pam.presets import load_preset
 from pamarm.plant import ActuatedArm, StateLayout
 from pamarm.units import P_ATM
 
@@ -37,9 +38,18 @@ def test_implicit_residual_vanishes_at_the_explicit_accelerations(plant):
 
 
 def test_hanging_state_is_at_rest_with_closed_valves(plant):
+    """The chambers are pre-charged to the top of their PAMs' dead band (pressure_floor, here
+    above 0), or at atmospheric pressure for PAMs without one; either way a rest point."""
     x0 = plant.hanging_state()
+    assert np.all(plant.pressure_floor > 0.0)
     assert np.max(np.abs(np.asarray(plant.ode(x0, np.zeros(plant.n))))) < 1e-6
-    assert np.allclose(x0[plant.layout.p], P_ATM)
+    assert np.allclose(x0[plant.layout.p], plant.pressure_floor + P_ATM)
+    pam = load_preset("small_contractile_1cm").replace(deadband_pressure=0.0)
+    bare = ActuatedArm(ArmModel(default_arm(1), damping=3.0, pams=[pam]))
+    x0 = bare.hanging_state()
+    assert np.all(bare.pressure_floor == 0.0)
+    assert np.max(np.abs(np.asarray(bare.ode(x0, np.zeros(bare.n))))) < 1e-6
+    assert np.allclose(x0[bare.layout.p], P_ATM)
 
 
 def test_open_valve_fills_toward_supply_and_bends_toward_the_pam(plant):
@@ -49,7 +59,7 @@ def test_open_valve_fills_toward_supply_and_bends_toward_the_pam(plant):
     states = plant.simulate(x0, [command] * 20, 0.01, rtol=1e-7, atol=1e-9)
     pressures, lengths = states[:, plant.layout.p], states[:, plant.layout.q]
     pressure = pressures[:, 0]
-    assert pressure[5] > P_ATM + 1e5
+    assert pressure[5] > pressure[0] + 1e5        # from the pre-charged dead band
     assert pressure[-1] == pytest.approx(plant.supply_pressure, rel=2e-2)
     assert lengths[-1, 0] < lengths[-1, 1]        # the pressurized PAM is the shortest
     closed = plant.chambers[1]                     # its valve stays shut: p V = const (n = 1)

@@ -29,7 +29,8 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 CHOSEN = {5: "near", 3: "far side", 11: "mid", 4: "boundary", 1: "a long reach"}
 """Indices into spread_targets(plant.model, 20) (the benchmarks' set, seed 15): a near and
 a far-side target (the proximal section bent against the distal ones), a mid reach, a
-boundary one (a PAM at 621 kPa in the drawn equilibrium) and a reach of over 700 mm. The
+boundary one (a PAM at 621 kPa in the drawn equilibrium) and a reach of over 650 mm (676 mm
+with the dead band: the draws are fractions of the range above it; 700+ mm without). The
 whole set is benchmarks/bench_reach_cosim.py's (docs/optimize.md): on the seed's physics
 some of its targets do not converge cold, and one plan ends 1.04 mm from its own end on
 the CasADi plant itself (the collocation's error), which these five do not."""
@@ -42,7 +43,7 @@ def targets(request):
     hanging = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
     drawn = spread_targets(plant.model, 20, payload=plant.payload)
     assert [drawn[k][0] for k in sorted(CHOSEN)] == ["mid", "far side", "boundary", "near", "mid"]
-    assert np.linalg.norm(drawn[1][1] - hanging) > 0.7            # CHOSEN's long reach
+    assert np.linalg.norm(drawn[1][1] - hanging) > 0.65           # CHOSEN's long reach
     return scenario, drawn
 
 

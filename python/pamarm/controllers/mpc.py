@@ -27,9 +27,9 @@ blocking) with box bounds: the pressure range and a trust region (one step chang
 point by at most step_limit). It is solved by a primal active-set method
 (pamarm.controllers.box_qp) or, for comparison, by CasADi's qpOASES (HPIPM through
 ca.conic needs the stage structure of an uncondensed QP: on this dense one CasADi 3.8.2's
-interface crashes). Cost, by Bryson's rule: tip error (tip_scale), pressure magnitude
-(pressure_scale: of the redundant set points, 9 PAMs for 3 tip coordinates, the lowest) and
-set-point changes (rate_scale).
+interface crashes). Cost, by Bryson's rule: tip error (tip_scale), pressure magnitude above
+each PAM's floor, its dead band (pressure_scale: of the redundant set points, 9 PAMs for 3
+tip coordinates, the lowest effort) and set-point changes (rate_scale).
 
 Offset-free: the plant's q, qd and chamber pressures are measured every sample and start the
 prediction; the payload is estimated online from the measured state, where the residual of
@@ -385,7 +385,8 @@ class RtiMpc:
         w_p = (PRESSURE_UNIT / s.pressure_scale) ** 2 / s.substeps
         w_r = (PRESSURE_UNIT / s.rate_scale) ** 2
         H = T.T @ T + self.fixed_hessian
-        g = T.T @ e + w_p * self.pressure_gain.T @ (condensed.pressures.ravel() / PRESSURE_UNIT) \
+        effort = (condensed.pressures - self.pressure_min).ravel() / PRESSURE_UNIT
+        g = T.T @ e + w_p * self.pressure_gain.T @ effort \
             + w_r * self.difference.T @ changes
         held = self.u[self.block_starts] / PRESSURE_UNIT    # the moves of the (blocked) guess
         limit = s.step_limit / PRESSURE_UNIT                # trust region of the step

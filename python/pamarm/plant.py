@@ -22,9 +22,8 @@ import numpy as np
 from .arm.build import ArmBuild
 from .arm.description import PAMS_PER_SECTION
 from .arm.dynamics import ArmModel
-from .arm.statics import P_MAX_GAUGE, PressureRamp, forward_statics
+from .arm.statics import P_MAX_GAUGE, PressureRamp, dead_band_tops, forward_statics
 from .errors import InputError, require_positive
-from .pam.force_balance import DEADBAND_WIDTH
 from .pneumatics.chamber import ChamberParameters
 from .pneumatics.valve import ValveParameters, mpye_class_valve, proportional_valve_flows, spool_rate
 from .units import P_ATM
@@ -244,9 +243,7 @@ class ActuatedArm:
         pressure term is zero, so a set point there moves the arm only through the bladder
         law's pressure slope and no gradient sees it; chambers held there respond at once,
         as a PAM at its bias pressure does."""
-        bands = np.array([float(self.model.pams[i // PAMS_PER_SECTION].deadband_pressure)
-                          for i in range(self.n)])
-        return np.where(bands > 0.0, bands + DEADBAND_WIDTH, 0.0)
+        return dead_band_tops(self.model)
 
     def step_integrator(self, dt, rtol=1e-10, atol=1e-12, controls="valve") -> ca.Function:
         """CVODES (BDF) over one step dt with the command held: step(x0=x, p=u)["xf"], u

@@ -20,6 +20,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError, NoSolutionError, require_finite, require_nonnegative
+from ..pam.force_balance import DEADBAND_WIDTH
 from .description import PAMS_PER_SECTION
 from .kinematics import bending_vector, chain, pam_length_changes, payload_position
 
@@ -451,7 +452,15 @@ _WARM_IPOPT = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
 pushes, so that the start is not pushed into the interior."""
 
 
-def pressure_floor(pressure_min, pressure_max, n) -> np.ndarray:
+def dead_band_tops(model) -> np.ndarray:
+    """Each PAM's dead band P_DB plus the width of its smooth corner (n_q,) gauge Pa, 0 for a
+    PAM without one (Seed Eq. 2.3, pamarm.pam.force_balance.corrected_pressure): the lowest
+    pressure at which the PAM's pressure term has its full slope."""
+    bands = np.repeat([float(p.deadband_pressure) for p in model.pams], PAMS_PER_SECTION)
+    return np.where(bands > 0.0, bands + DEADBAND_WIDTH, 0.0)
+
+
+def _floor_bound(pressure_min, pressure_max, n) -> np.ndarray:
     """The lower pressure bound (n,) gauge Pa from one value for all PAMs or one per PAM,
     each finite and in [0, pressure_max)."""
     values = np.atleast_1d(np.asarray(pressure_min, dtype=object)).ravel()
@@ -505,7 +514,7 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
     if not 0.0 < require_finite("pressure_max", pressure_max) <= P_MAX_GAUGE:
         raise InputError("pressure_max", pressure_max, f"a gauge pressure in (0, {P_MAX_GAUGE:g}] Pa")
     top = pressure_max / P_MAX_GAUGE
-    floor = pressure_floor(pressure_min, pressure_max, model.n_q) / P_MAX_GAUGE
+    floor = _floor_bound(pressure_min, pressure_max, model.n_q) / P_MAX_GAUGE
     problem = _inverse_problem(model, kind)
     hanging = PressureRamp(model, payload).q
     if kind == "tip":
@@ -567,11 +576,23 @@ def inverse_statics(model, *, theta=None, phi=None, tip=None, payload=0.0,
     # 390 kPa, sum 3478 kPa).
     staged = start is None and np.any(floor > 0.0)
     first = np.zeros_like(floor) if staged else floor
-    solution, near = minimum_pressure(q0, p0, multipliers, 1.0, first)
-    if top < 1.0 and (solution is None or np.max(solution.pressures) > pressure_max):
-        start_q, start_p = (q0, p0) if solution is None else \
-            (solution.q, solution.pressures / P_MAX_GAUGE)
-        solution, near = minimum_pressure(start_q, np.minimum(start_p, top), None, top, first)
+
+    def within_top(p0, multipliers):
+        solution, near = minimum_pressure(q0, p0, multipliers, 1.0, first)
+        if top < 1.0 and (solution is None or np.max(solution.pressures) > pressure_max):
+            start_q, start_p = (q0, p0) if solution is None else \
+                (solution.q, solution.pressures / P_MAX_GAUGE)
+            solution, near = minimum_pressure(start_q, np.minimum(start_p, top), None, top,
+                                              first)
+        return solution, near
+
+    solution, near = within_top(p0, multipliers)
+    tops = dead_band_tops(model) / P_MAX_GAUGE
+    if solution is None and start is None and np.any(tops > p0):
+        # From 62 kPa, inside a dead band, the balance has no pressure gradient: a cold
+        # solve that fails there starts again at the top of the bands, where pressure acts
+        # (from there the idle PAMs can stay inside a band, so it is not the first start).
+        solution, near = within_top(np.maximum(p0, tops), None)
     if staged and solution is not None:
         solution, near = minimum_pressure(solution.q, solution.pressures / P_MAX_GAUGE,
                                           None, top, floor)

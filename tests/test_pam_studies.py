@@ -75,11 +75,13 @@ def test_the_dead_band_derived_from_ch3_meets_the_other_two_statements_within_15
     """Seed Sec. 3.2-3.3 on the 1 cm contractile PAM (the arm's): 50 N more blocked force
     than the extensile PAMs at 552 kPa, near zero force at 207 kPa, about 24 % free stroke.
     The dead band solved from the first (186.8 kPa, docs/arm_statics.md) gives the other two
-    within 15 % (5.5 % of the 552 kPa blocked force at 207 kPa, 25.3 % free contraction);
-    the preset's P_DB = 0 misses all three (+198 N, 37 %, 28.7 %)."""
+    within 15 % (5.5 % of the 552 kPa blocked force at 207 kPa, 25.3 % free contraction),
+    and it is the preset's (to the 0.1 kPa it is written with); P_DB = 0 misses all three
+    (+198 N, 37 %, 28.7 %)."""
     preset = load_preset("small_contractile_1cm")
     P_DB = ch3_deadband()
     assert 150e3 < P_DB < 220e3
+    assert preset.deadband_pressure == pytest.approx(P_DB, abs=50.0)
     claims = ch3_statements(preset.replace(deadband_pressure=P_DB))
     assert claims["blocked_force_margin_N"] == pytest.approx(
         CH3_STATEMENTS["blocked_force_margin_N"], rel=1e-6)            # solved for

@@ -36,7 +36,8 @@ def timed(function):
 def main():
     for sections in (1, 3):
         plant = ActuatedArm(ArmModel(default_arm(sections)))
-        tip = forward_statics(plant.model, [200e3, 100e3, 100e3] * sections).tip
+        band = plant.model.pams[0].deadband_pressure      # pressures above the dead band
+        tip = forward_statics(plant.model, band + np.array([200e3, 100e3, 100e3] * sections)).tip
         point, t_eq = timed(lambda: equilibrium(plant, tip=tip))
         linear, t_lin = timed(lambda: linearize(plant, point))
         gains, t_pid = timed(lambda: tune_pressure_pid(linear))
@@ -69,13 +70,14 @@ def main():
               f"{t_run / STEPS * 1e3:.2f} ms wall per 1 ms sample")
 
 
-CASCADE_POSE = [200e3, 100e3, 100e3] + [100e3] * 6
-"""Gauge pressures of the cascade's target pose (as in tests/test_controllers_cascade.py)."""
+CASCADE_POSE = np.array([200e3, 100e3, 100e3] + [100e3] * 6)
+"""Gauge pressures of the cascade's target pose above the PAMs' dead band (as in
+tests/test_controllers_cascade.py)."""
 
 
 def cascade():
     plant = ActuatedArm(ArmModel(default_arm(3), damping=2.0))
-    point = equilibrium(plant, pressures=CASCADE_POSE)
+    point = equilibrium(plant, pressures=plant.model.pams[0].deadband_pressure + CASCADE_POSE)
     linear = linearize(plant, point)
     design, t_design = timed(lambda: design_cascade(linear, point, DT))
     for mass in (0.02, 0.05):

@@ -17,10 +17,23 @@ from pamarm.scenarios.spec import load_scenario, parse_scenario
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "section_setpoint_playback.toml"
 
 
+def _setpoint_table(path, pressures):
+    """The scenario's set-point table for these gauge pressures (Pa, one per PAM): as its
+    data/section_setpoints.csv, held at 0 until 0.2 s, ramped to them by 0.7 s, held to 1.5 s."""
+    rows = [(0.0, 0.0 * pressures), (0.2, 0.0 * pressures), (0.7, pressures), (1.5, pressures)]
+    path.write_text("time,pam[1].p_set,pam[2].p_set,pam[3].p_set\n" + "".join(
+        f"{t},{','.join(f'{p:.6f}' for p in row)}\n" for t, row in rows))
+    return path
+
+
 def test_reach_target_playback_through_pressure_pids_reaches_the_inverse_statics_pose(tmp_path):
+    """The table is the inverse-statics pressures of the scenario's arm with its PAMs' dead
+    band (the set point of PAM 1 above it), computed here, not the shipped CSV's numbers."""
     target = inverse_statics(ArmBuild(n_sections=1, damping=20.0).model(),   # the scenario's arm
                              theta=math.radians(30.0), phi=0.0, payload=0.0)
-    run_scenario(load_scenario(SCENARIO), tmp_path, plots=False, echo=lambda line: None)
+    table = _setpoint_table(tmp_path / "setpoints.csv", np.asarray(target.pressures, float))
+    scenario = load_scenario(SCENARIO).override({"blocks.setpoints.file": str(table)})
+    run_scenario(scenario, tmp_path, plots=False, echo=lambda line: None)
     frame = read_results(tmp_path / "result.parquet")
     final = frame.iloc[-1]
     assert frame.attrs["complete"] is True

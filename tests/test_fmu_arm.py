@@ -12,20 +12,39 @@ from pamarm.components import create_component
 from pamarm.fmu import build_fmu
 from pamarm.fmu.check import OpenFmu
 from pamarm.fmu.importers import run_importer
+from pamarm.pam.presets import load_preset
+from pamarm.units import P_ATM
 
 STOP, STEP = 2.0, 0.01
 TOLERANCE = 1e-9
 """FMU solver tolerance in these tests; the CasADi reference runs CVODES at rtol 1e-10."""
 REQUIRED = 1e-6
 """Required agreement: max |x_fmu - x_ref| / max |x_ref| per state over 2 s."""
+DEADBAND = load_preset("small_contractile_1cm").deadband_pressure
+"""Dead band of the arm's PAMs (Pa): below it a PAM's pressure gives no force."""
+GAUGE = (DEADBAND + 150e3, DEADBAND + 50e3, DEADBAND + 50e3)
+"""Gauge pressures of the three PAMs of every section in these tests: 150 and 50 kPa above
+the dead band, so that every section bends (in the dead band the arm barely moves)."""
+
+
+def _pressures(component) -> dict:
+    """Absolute start pressures p[k] of the arm's PAMs: GAUGE in every section."""
+    pams = [v.name for v in component.inputs if v.name.startswith("p[")]
+    return {name: P_ATM + GAUGE[k % 3] for k, name in enumerate(pams)}
+
+
+def _inputs(component) -> np.ndarray:
+    """The component's start inputs with the PAM pressures of _pressures."""
+    pressures = _pressures(component)
+    return np.array([pressures.get(v.name, v.start) for v in component.inputs])
 
 
 @pytest.fixture(scope="module")
 def arm():
     component = create_component("arm")
     t = np.linspace(0.0, STOP, int(round(STOP / STEP)) + 1)
-    x, y = component.simulate(t, rtol=1e-10, atol=1e-12)
-    return {"component": component, "t": t, "x": x, "y": y,
+    x, y = component.simulate(t, u=_inputs(component), rtol=1e-10, atol=1e-12)
+    return {"component": component, "t": t, "x": x, "y": y, "start": _pressures(component),
             2: build_fmu("arm", 2), 3: build_fmu("arm", 3)}
 
 
@@ -45,7 +64,8 @@ def test_arm_fmu_is_valid(arm, version):
 def test_arm_cosimulation_matches_the_reference(arm, version):
     component = arm["component"]
     result = simulate_fmu(str(arm[version]), fmi_type="CoSimulation", stop_time=STOP,
-                          output_interval=STEP, start_values={"solver_tolerance": TOLERANCE},
+                          output_interval=STEP,
+                          start_values={"solver_tolerance": TOLERANCE, **arm["start"]},
                           output=[v.name for v in component.states])
     assert _relative_error(result, component, arm["x"]) < REQUIRED
 
@@ -58,7 +78,8 @@ def test_arm_cosimulation_error_follows_the_solver_tolerance(arm):
     errors = []
     for tolerance in (1e-3, 1e-4, 1e-6):
         result = simulate_fmu(str(arm[2]), fmi_type="CoSimulation", stop_time=STOP,
-                              output_interval=STEP, start_values={"solver_tolerance": tolerance},
+                              output_interval=STEP,
+                              start_values={"solver_tolerance": tolerance, **arm["start"]},
                               output=[v.name for v in component.states])
         errors.append(_relative_error(result, component, arm["x"]))
         assert errors[-1] < 50 * tolerance
@@ -70,7 +91,7 @@ def test_arm_model_exchange_matches_the_reference(arm, version):
     component = arm["component"]
     result = simulate_fmu(str(arm[version]), fmi_type="ModelExchange", stop_time=STOP,
                           output_interval=STEP, step_size=1e-3, relative_tolerance=1e-9,
-                          output=[v.name for v in component.states])
+                          start_values=arm["start"], output=[v.name for v in component.states])
     assert _relative_error(result, component, arm["x"]) < REQUIRED
 
 
@@ -78,7 +99,8 @@ def test_arm_model_exchange_matches_the_reference(arm, version):
 def test_arm_in_independent_importers_matches_the_reference(arm, importer):
     component = arm["component"]
     names = [v.name for v in component.states]
-    result = run_importer(importer, arm[2], STOP, STEP, {"solver_tolerance": TOLERANCE}, names)
+    result = run_importer(importer, arm[2], STOP, STEP,
+                          {"solver_tolerance": TOLERANCE, **arm["start"]}, names)
     np.testing.assert_allclose(result["time"], arm["t"][1:], atol=1e-9)
     assert _relative_error(result, component, arm["x"][1:]) < REQUIRED
 
@@ -87,7 +109,8 @@ def test_arm_in_independent_importers_matches_the_reference(arm, importer):
 def test_directional_derivatives_equal_the_casadi_jacobian(arm, version):
     component = arm["component"]
     x0 = arm["x"][37]                      # a bent, moving state
-    _, u0, p0 = component.start_vectors()
+    _, _, p0 = component.start_vectors()
+    u0 = _inputs(component)
     u0 = u0 + np.linspace(0.0, 2e4, component.n_u) * (np.arange(component.n_u) < component.n_u - 1)
     instance = OpenFmu(arm[version], interface="ModelExchange")
     try:
@@ -136,7 +159,7 @@ def test_fmu_state_rewinds_exactly(arm, version):
     names = [v.name for v in arm["component"].states]
     instance = OpenFmu(arm[version])
     try:
-        instance.initialize(stop_time=STOP)
+        instance.initialize(stop_time=STOP, start_values=arm["start"])
         _run(instance, 0.0, 20, names)
         state = instance.fmu.getFMUState() if version == 3 else instance.fmu.getFMUstate()
         first = _run(instance, 0.2, 20, names)
@@ -159,8 +182,8 @@ def test_two_instances_step_independently_and_identically(arm):
     a, b, solo = (OpenFmu(arm[2], instance_name=n) for n in ("a", "b", "solo"))
     try:
         for instance in (a, b, solo):
-            instance.initialize(stop_time=STOP)
-        b.set("p[1]", 2.5e5)
+            instance.initialize(stop_time=STOP, start_values=arm["start"])
+        b.set("p[1]", arm["start"]["p[1]"] + 1e5)
         rows_a, rows_b, rows_solo = [], [], []
         for k in range(30):
             t = k * STEP
@@ -181,13 +204,13 @@ def test_two_instances_step_independently_and_identically(arm):
 def test_arm_section_matches_the_reference():
     component = create_component("arm_section")
     t = np.linspace(0.0, 1.0, 101)
-    x, _ = component.simulate(t, rtol=1e-10, atol=1e-12)
+    x, _ = component.simulate(t, u=_inputs(component), rtol=1e-10, atol=1e-12)
     path = build_fmu("arm_section", 2)
     assert validate_fmu(str(path)) == []
     for fmi_type in ("CoSimulation", "ModelExchange"):
         result = simulate_fmu(str(path), fmi_type=fmi_type, stop_time=1.0, output_interval=0.01,
                               step_size=1e-3, relative_tolerance=1e-10,
-                              start_values={"solver_tolerance": TOLERANCE},
+                              start_values={"solver_tolerance": TOLERANCE, **_pressures(component)},
                               output=[v.name for v in component.states])
         assert _relative_error(result, component, x) < REQUIRED
 
@@ -209,7 +232,7 @@ def test_cosimulation_with_changing_pressures_matches_the_reference(arm, changes
     extrapolation and restarts its multistep history (fmu/src/solver_extrapolation.c, solver.c): both paths and the
     switch between them must keep the 1e-6 agreement."""
     component = arm["component"]
-    _, u0, _ = component.start_vectors()
+    u0 = _inputs(component)
     steps = 60
 
     def pressures(k):

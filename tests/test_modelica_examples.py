@@ -85,6 +85,15 @@ def _actuated_arm(n_sections):
     return plant, commands, names
 
 
+def _stays_vented(pressure) -> bool:
+    """An exhausting PAM's absolute pressure over the run stays about atmospheric: on average
+    within 5 kPa, at every point within 30 kPa. The undamped section's swing pumps it (its
+    length changes faster than the half-open exhaust vents it): measured -21 to +29 kPa gauge,
+    0.2 kPa below on average (-29 to +28 kPa, 2.1 kPa below, without the PAMs' dead band)."""
+    gauge = np.asarray(pressure) - P_ATM
+    return bool(abs(np.mean(gauge)) < 5e3 and np.max(np.abs(gauge)) < 3e4)
+
+
 def test_section_arm_through_valves_matches_actuated_arm():
     dt = 0.005
     steps = int(round(generate.EXAMPLE_STOP_TIME / dt))
@@ -100,7 +109,7 @@ def test_section_arm_through_valves_matches_actuated_arm():
     pressures, lengths = reference[:, layout.p], reference[:, layout.q]
     # the commanded valve fills its PAM towards the supply, the exhausting one stays vented
     assert pressures[-1, 0] > P_ATM + 0.9 * (generate.EXAMPLE_SUPPLY - P_ATM)
-    assert pressures[-1, 2] < P_ATM + 1e4
+    assert _stays_vented(pressures[:, 2])
     # mass balance of each isothermal chamber: gained mass = p V / (R T) - p0 V0 / (R T)
     pam = plant.model.pams[0]
     for k in range(n):

@@ -143,7 +143,10 @@ def test_section_arm_through_valves_fmus_converge_to_pymoca(fmus):
                      for s, m in signals.items()}
     print("SectionArmThroughValves, FMUs vs pymoca:",
           {h: f"{max(e.values()):.1e}" for h, e in errors.items()})
-    assert max(errors[FINE].values()) < 2e-2
+    # measured 1.1e-1 at COARSE, 2.4e-2 at FINE (arm.qd[3]): PAM 3, vented, inside its dead
+    # band, swings less (qd[3] over 1.66 m/s; 2.47 m/s without the dead band, where FINE gave
+    # 1.9e-2 of it), its absolute error smaller (0.040 m/s, 0.047 without)
+    assert max(errors[FINE].values()) < 2.5e-2
     assert all(errors[COARSE][s] > 3.0 * errors[FINE][s] for s in signals)
 
 

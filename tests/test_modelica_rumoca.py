@@ -308,9 +308,12 @@ def _valves_example(n_sections: int):
                             atol=REFERENCE_ATOL * 10)
     reference = dict(zip(names, states.T))
     _check(f"{name} (CasADi)", run, reference, times)
-    # the commanded valve fills its PAM towards the supply, the exhausting one stays vented
+    # the commanded valve fills its PAM towards the supply, the exhausting one stays vented:
+    # about atmospheric, on average within 5 kPa, at every point within 30 kPa (the swing of
+    # the undamped arm pumps it, measured -21 to +29 kPa gauge in the section)
     assert reference["chamber1.pressure"][-1] > P_ATM + 0.9 * (generate.EXAMPLE_SUPPLY - P_ATM)
-    assert reference["chamber3.pressure"][-1] < P_ATM + 1e4
+    vented = reference["chamber3.pressure"] - P_ATM
+    assert abs(np.mean(vented)) < 5e3 and np.max(np.abs(vented)) < 3e4
     assert run["supply.delivered_mass"][-1] > 0
     return run, times, commands
 
@@ -342,6 +345,8 @@ def test_three_section_arm_through_valves_in_rumoca_equals_actuated_arm_and_fmus
 
 _PAM = load_preset(PRESET)
 _L0 = _PAM.rest_length
+DEADBAND = _PAM.deadband_pressure
+"""Dead band of the arm's PAMs (Pa): below it a PAM's pressure gives no force."""
 
 BINDINGS = {
     "RegulatedSupply": {"m_flow": "2e-4*(1 + sin(10*time))"},
@@ -353,13 +358,16 @@ BINDINGS = {
     "PamGaylord": {"L": f"{_L0}*(0.8 + 0.2*time)", "p": "101325 + 5e5*time"},
     "PamForceBalance": {"L": f"{_L0}*(0.8 + 0.2*time)", "p": "101325 + 5e5*time"},
     "PamMooneyRivlin": {"L": f"{_L0}*(0.8 + 0.2*time)", "p": "101325 + 5e5*time"},
-    "SectionArm": {"payload": "0.1", "P1": "3e5*sin(3*time)^2", "P2": "1e5*time",
-                   "P3": "0"},
-    "ThreeSectionArm": {"payload": "0.05", **{f"P{k}": f"{1e5 * (k % 3)}*sin(4*time)^2"
-                                              for k in range(1, 10)}},
+    "SectionArm": {"payload": "0.1", "P1": f"{DEADBAND} + 3e5*sin(3*time)^2",
+                   "P2": f"{DEADBAND} + 1e5*time", "P3": "0"},
+    "ThreeSectionArm": {"payload": "0.05",
+                        **{f"P{k}": f"{DEADBAND} + {1e5 * (k % 3)}*sin(4*time)^2" if k % 3
+                           else "0" for k in range(1, 10)}},
 }
 """Inputs of each component's experiment: Modelica expressions of time (Python reads them
-with ^ as **)."""
+with ^ as **). The arms' gauge pressures that move them are DEADBAND plus a swing (so that
+the corrected pressure P' of Seed Eq. 2.3 swings as the pressure did without a dead band);
+the others stay vented."""
 
 
 def _python_expression(text: str, time, sin):

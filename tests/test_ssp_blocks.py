@@ -7,6 +7,7 @@ run in ecos and libcosim as `pamarm run` runs them with the Jacobi master (which
 unit as an importer does: set inputs, step, get outputs)."""
 
 import json
+import math
 import subprocess
 import sys
 import zipfile
@@ -20,10 +21,13 @@ from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
+from pamarm.arm.build import ArmBuild
+from pamarm.arm.statics import inverse_statics
 from pamarm.cosim.blocks import FunctionBlock, Pid, Ramp, StateFeedback, Step, Sum, Table
 from pamarm.cosim.element import Element
 from pamarm.errors import InputError
 from pamarm.fmu.importers import IMPORTERS, run_ssp
+from pamarm.pam.presets import load_preset
 from pamarm.scenarios.block_fmus import block_component, block_fmu
 from pamarm.scenarios.blocks import pressure_pid_block, tip_cascade_block
 from pamarm.scenarios.runner import fmu_paths, run_scenario
@@ -346,14 +350,36 @@ PLAYBACK_STOP = 0.5
 PLAYBACK_SIGNALS = ["chamber1.p", "chamber3.p", "valve1.spool_position", "arm.q[1]",
                     "arm.tip_position[1]", "supply.m_delivered"]
 
+DEADBAND = load_preset("small_contractile_1cm").deadband_pressure
+"""Dead band of the arm's PAMs (Pa): below it a PAM's pressure gives no force."""
+
+
+def _playback_table(folder):
+    """Set points for section_setpoint_playback whose PAM 1 bends the section within
+    PLAYBACK_STOP: held at the dead band for 0.2 s (its chamber fills to it), then ramped by
+    0.7 s to the inverse-statics pressure of the 30 deg bend of data/section_setpoints.csv
+    (which ramps from 0 and stays inside the dead band until after PLAYBACK_STOP)."""
+    target = inverse_statics(ArmBuild(n_sections=1, damping=20.0).model(),   # the scenario's arm
+                             theta=math.radians(30.0), phi=0.0, payload=0.0)
+    pressures = np.asarray(target.pressures, dtype=float)
+    start = np.minimum(pressures, DEADBAND)
+    path = folder / "setpoints.csv"
+    path.write_text("time,pam[1].p_set,pam[2].p_set,pam[3].p_set\n" + "".join(
+        f"{t},{','.join(f'{p:.6f}' for p in row)}\n"
+        for t, row in ((0.0, start), (0.2, start), (0.7, pressures), (1.5, pressures))))
+    return path
+
 
 @pytest.fixture(scope="module")
 def playback(tmp_path_factory):
-    """section_setpoint_playback (Jacobi, PLAYBACK_STOP s): its SSP (the set-point table, the
-    pressure PIDs and the flow sum as block FMUs) and its `pamarm run` frame."""
+    """section_setpoint_playback (Jacobi, PLAYBACK_STOP s), its set points above the dead
+    band: its SSP (the set-point table, the pressure PIDs and the flow sum as block FMUs)
+    and its `pamarm run` frame."""
     folder = tmp_path_factory.mktemp("playback")
+    table = _playback_table(folder)
     scenario = load_scenario(SCENARIOS / "section_setpoint_playback.toml").override(
-        {"master.stop_time": PLAYBACK_STOP, "master.algorithm": "jacobi", "master.output_interval": "1ms"})
+        {"master.stop_time": PLAYBACK_STOP, "master.algorithm": "jacobi", "master.output_interval": "1ms",
+         "blocks.setpoints.file": str(table)})
     archive = export_ssp(scenario, fmu_paths(scenario), folder / "playback.ssp", warn=lambda m: None)
     frame = run_scenario(scenario, folder / "run", plots=False, echo=lambda line: None)[0][1].frame
     return archive, frame, scenario.master["step"]

@@ -24,7 +24,8 @@ from .pneumatics import MAX_PORT_PRESSURE
 
 
 DEFAULT_PRESSURES = (150e3, 50e3, 50e3)
-"""Gauge start pressures of the three PAMs of every section (Pa): the default scenario bends."""
+"""Start pressures of the three PAMs of every section above their dead band (Pa, added to
+P_DB): the default experiment bends."""
 
 MAX_PRESSURE = MAX_PORT_PRESSURE
 """Highest absolute PAM pressure (Pa) the arm takes: the pneumatic system's 10 bar gauge
@@ -87,7 +88,9 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
         return [Variable(f"{label}[{k + 1}]", unit, f"{description_text} of {pam_of_section(k)}",
                          start, display_unit=display, **bounds) for k in range(n_q)]
 
-    pressures = [P_ATM + DEFAULT_PRESSURES[k % PAMS_PER_SECTION] for k in range(n_q)]
+    bands = [float(pam.deadband_pressure) for pam in build.model().pams]
+    pressures = [P_ATM + bands[k // PAMS_PER_SECTION] + DEFAULT_PRESSURES[k % PAMS_PER_SECTION]
+                 for k in range(n_q)]
     inputs = [Variable(f"p[{k + 1}]", "Pa", f"absolute pressure in {pam_of_section(k)}",
                        pressures[k], min=0.0, max=MAX_PRESSURE, display_unit="kPa")
               for k in range(n_q)]

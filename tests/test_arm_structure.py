@@ -126,7 +126,7 @@ def test_ch6_ratio_rises_with_load():
 
 
 @pytest.mark.xfail(strict=True, reason="the bare arm reaches about a third of the ossicle "
-                   "arm's area unloaded (ratio 2.6 here, 3.2 over the shrink sweep; seed 1.15): "
+                   "arm's area unloaded (ratio 2.6 here, 2.4 over the shrink sweep; seed 1.15): "
                    "its passive sections swing back under the lower arm's weight and its "
                    "pressurized ones shorten as their tubes fold; limiting the bare curl, the "
                    "tubes' bending stiffness or sub-segments do not close it "

@@ -30,7 +30,8 @@ TOLERANCE = 1e-9
 REQUIRED = 1e-6
 """Required agreement: max |x_fmu - x_ref| / max |x_ref| per state over the run."""
 GAUGE = (150e3, 50e3, 50e3)
-"""The FMU's start pressures of the three PAMs of a section (gauge)."""
+"""The FMU's start pressures of the three PAMs of a section above their dead band (gauge
+P_DB plus these; pamarm.components.arm.DEFAULT_PRESSURES)."""
 
 CHANGED = {  # the issue's case: damping, one section's length, the payload
     **{f"section[{i}].damping[{j}]": 80.0 for i in (1, 2, 3) for j in (1, 2, 3)},
@@ -75,7 +76,8 @@ def _reference_states(values: dict, t):
     """CVODES run of the reference model from rest at the FMU's start pressures."""
     model = _reference_model(values)
     n = model.n_q
-    u = np.array([GAUGE[k % 3] for k in range(n)] + [values.get("payload_mass", 0.0)])
+    u = np.array([model.pams[k // 3].deadband_pressure + GAUGE[k % 3] for k in range(n)]
+                 + [values.get("payload_mass", 0.0)])
     x = ca.MX.sym("x", 2 * n)
     integrator = ca.integrator("reference", "cvodes", {"x": x, "ode": model.ode(x, u)},
                                t[0], t[1:], {"abstol": 1e-12, "reltol": 1e-10})

@@ -72,13 +72,13 @@ def _blas() -> ThreadpoolController:
 class MpcSettings:
     """The MPC's tuning: sample dt (s), horizon (samples), set-point moves over the horizon
     (move blocking, move_blocks: the first moves one sample each, the later ones longer),
-    prediction stages per sample (substeps),
-    pressure-loop time constant (s), prediction model, Bryson scales (tip m, pressure Pa,
-    set-point change Pa per sample), set-point range (gauge Pa; pressure_min None: each
-    PAM's dead band, ActuatedArm.pressure_floor, a value one floor for all; pressure_max capped at the plant's supply,
-    RtiMpc.pressure_max), the trust region of one
-    SQP step (largest set-point change, Pa), payload-estimate filter time (s), QP solver,
-    SQP iterations at the first sample (later samples take one)."""
+    prediction stages per sample (substeps), pressure-loop time constant (s), prediction
+    model, Bryson scales (tip m, pressure Pa, set-point change Pa per sample), set-point
+    range (gauge Pa; pressure_min None: the top of each PAM's dead band,
+    ActuatedArm.pressure_floor, a value: one floor for all; pressure_max capped at the
+    plant's supply, RtiMpc.pressure_max), the trust region of one SQP step (largest
+    set-point change, Pa), payload-estimate filter time (s), QP solver, SQP iterations at
+    the first sample (later samples take one)."""
 
     dt: float = 0.02
     horizon: int = 10

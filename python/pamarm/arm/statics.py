@@ -452,11 +452,16 @@ _WARM_IPOPT = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-6,
 pushes, so that the start is not pushed into the interior."""
 
 
+def dead_bands(model) -> np.ndarray:
+    """Each PAM's dead band P_DB (n_q,) gauge Pa (Seed Eq. 2.3), from its section's preset."""
+    return np.repeat([float(p.deadband_pressure) for p in model.pams], PAMS_PER_SECTION)
+
+
 def dead_band_tops(model) -> np.ndarray:
     """Each PAM's dead band P_DB plus the width of its smooth corner (n_q,) gauge Pa, 0 for a
     PAM without one (Seed Eq. 2.3, pamarm.pam.force_balance.corrected_pressure): the lowest
     pressure at which the PAM's pressure term has its full slope."""
-    bands = np.repeat([float(p.deadband_pressure) for p in model.pams], PAMS_PER_SECTION)
+    bands = dead_bands(model)
     return np.where(bands > 0.0, bands + DEADBAND_WIDTH, 0.0)
 
 

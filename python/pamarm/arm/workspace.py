@@ -19,7 +19,7 @@ import shapely
 from ..errors import (InputError, NoSolutionError, require_finite, require_integer,
                       require_nonnegative, require_number)
 from .description import PAMS_PER_SECTION
-from .statics import P_MAX_GAUGE, PressureRamp, forward_statics
+from .statics import P_MAX_GAUGE, PressureRamp, dead_bands, forward_statics
 
 SEED_SHRINK = 0.091
 """Shrink factor of Seed Sec. 6.3.2 (0 = convex hull), chosen there as the minimum-ratio one."""
@@ -150,7 +150,7 @@ def spread_targets(model, count: int, seed: int = TARGET_SEED, payload: float = 
     require_integer("count", count, 0)
     rng = np.random.default_rng(seed)
     n = model.n_q
-    floor = np.repeat([float(p.deadband_pressure) for p in model.pams], PAMS_PER_SECTION)
+    floor = dead_bands(model)
     targets = []
     while len(targets) < count:
         kind = list(TARGET_KINDS)[len(targets) % len(TARGET_KINDS)]

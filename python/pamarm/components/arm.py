@@ -15,6 +15,7 @@ import casadi as ca
 
 from ..arm.build import ArmBuild
 from ..arm.description import PAMS_PER_SECTION
+from ..arm.statics import dead_bands
 from ..errors import InputError
 from ..pam.actuator import actuator_volume
 from ..units import P_ATM
@@ -88,9 +89,8 @@ def arm_component(build: ArmBuild = ArmBuild(), name: str = "arm") -> Component:
         return [Variable(f"{label}[{k + 1}]", unit, f"{description_text} of {pam_of_section(k)}",
                          start, display_unit=display, **bounds) for k in range(n_q)]
 
-    bands = [float(pam.deadband_pressure) for pam in build.model().pams]
-    pressures = [P_ATM + bands[k // PAMS_PER_SECTION] + DEFAULT_PRESSURES[k % PAMS_PER_SECTION]
-                 for k in range(n_q)]
+    bands = dead_bands(build.model())
+    pressures = [P_ATM + bands[k] + DEFAULT_PRESSURES[k % PAMS_PER_SECTION] for k in range(n_q)]
     inputs = [Variable(f"p[{k + 1}]", "Pa", f"absolute pressure in {pam_of_section(k)}",
                        pressures[k], min=0.0, max=MAX_PRESSURE, display_unit="kPa")
               for k in range(n_q)]

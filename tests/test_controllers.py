@@ -63,6 +63,20 @@ def test_equilibrium_is_a_rest_point_with_closed_valves(setup):
     assert np.allclose(held.x[layout.q], point.x[layout.q], rtol=0, atol=1e-9)
 
 
+def test_tip_equilibrium_keeps_every_chamber_at_or_above_its_floor():
+    """On the redundant three-section arm the floorless minimum vents the idle PAMs to 0 kPa,
+    inside the dead band, where no set point moves them; the plant's equilibrium holds the
+    same tip with every chamber at or above the plant's floor (dead band plus its corner)."""
+    plant = ActuatedArm(ArmModel(default_arm(3)))
+    floor = np.asarray(plant.pressure_floor)
+    pressures = floor.copy()
+    pressures[[0, 3, 6]] += 150e3
+    tip = forward_statics(plant.model, pressures).tip
+    held = equilibrium(plant, tip=tip)
+    assert np.all(held.x[plant.layout.p] - P_ATM >= floor - 1e-6)
+    assert np.linalg.norm(held.tip - tip) < 1e-6
+
+
 def test_linearization_matches_central_differences_of_the_ode(setup):
     plant, point, linear = setup
     n, layout = plant.n, plant.layout

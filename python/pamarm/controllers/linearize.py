@@ -95,8 +95,9 @@ class Equilibrium:
 
 
 def equilibrium(plant: ActuatedArm, *, tip=None, pressures=None, payload=None) -> Equilibrium:
-    """The equilibrium holding a tip position (inverse_statics, minimum pressure) or given
-    gauge pressures (forward_statics), valves at their closed centre (spool 0, command 0).
+    """The equilibrium holding a tip position (inverse_statics, minimum pressure between the
+    plant's pressure_floor and pressure_limit) or given gauge pressures (forward_statics),
+    valves at their closed centre (spool 0, command 0).
 
     payload (kg) defaults to the plant's description payload.
     """
@@ -105,7 +106,9 @@ def equilibrium(plant: ActuatedArm, *, tip=None, pressures=None, payload=None) -
         raise InputError("target", {"tip": tip, "pressures": pressures},
                          "either a tip position (m) or gauge pressures (Pa)")
     if tip is not None:
-        statics = inverse_statics(plant.model, tip=tip, payload=payload)
+        statics = inverse_statics(plant.model, tip=tip, payload=payload,
+                                  pressure_max=plant.pressure_limit,
+                                  pressure_min=plant.pressure_floor)
     else:
         statics = forward_statics(plant.model, pressures, payload)
     n = plant.n

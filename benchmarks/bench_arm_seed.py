@@ -12,8 +12,32 @@ import os
 import time
 
 from pamarm.arm import default_arm
-from pamarm.arm.experiments import (bending_experiment, calibrate_confinement,
+from pamarm.arm.dynamics import SEED_PHYSICS, ArmModel
+from pamarm.arm.experiments import (bending_experiment, calibrate_confinement, ch5_statements,
                                     pressure_for_angle, seed_comparison)
+from pamarm.arm.workspace import workspace
+
+STACK_STIFFNESSES = (2e4, 1e5, 1e6)
+"""N/m: the ossicle stack's axial stiffness over the range docs/arm_statics.md states the
+Ch. 5 statements hold for (the seed gives no number; the default is 2e4)."""
+
+
+def with_stack_stiffness(description, stiffness):
+    """The arm with every section's ossicle_stack_stiffness set."""
+    return description.replace(sections=tuple(s.replace(ossicle_stack_stiffness=stiffness)
+                                              for s in description.sections))
+
+
+def stack_sensitivity():
+    """The Ch. 5 statements and the ossicle arm's area kept at 250 g (Ch. 6) per stack
+    stiffness: does the undocumented stiffness decide them?"""
+    for stiffness in STACK_STIFFNESSES:
+        rows = ch5_statements(with_stack_stiffness(default_arm(1), stiffness))
+        arm = ArmModel(with_stack_stiffness(default_arm(3), stiffness), **SEED_PHYSICS)
+        areas = [workspace(arm, load).area for load in (0.0, 0.25)]
+        print(f"stack {stiffness:.0e} N/m: " + "; ".join(
+            f"{r['model']} ({'holds' if r['holds'] else 'fails'})" for r in rows)
+            + f"; ossicle arm keeps {100 * areas[1] / areas[0]:.0f} % of its area at 250 g")
 
 
 def main():
@@ -31,6 +55,9 @@ def main():
     needed.columns = [f"kPa for 30 deg, ossicles={flag}" for flag in needed.columns]
     print(reach.join(needed).round(1).to_string())
     print(f"Ch. 5 experiment: {time.perf_counter() - start:.1f} s")
+    start = time.perf_counter()
+    stack_sensitivity()
+    print(f"stack stiffness sensitivity: {time.perf_counter() - start:.1f} s")
     start = time.perf_counter()
     table, validation = seed_comparison()
     elapsed = time.perf_counter() - start

@@ -19,6 +19,8 @@ Variants of the bare section:
   theta^2 / (2 L_j) per PAM, no fitted number;
 * no dead band: the arm PAM without its 186.8 kPa Ch. 3 dead band (the preset before issue
   16 item 4) in both arms;
+* ramp ceiling: both arms ramped to 414 or 345 kPa instead of 621 kPa in Ch. 5 (recalibrated)
+  and Ch. 6 (the seed states no ceiling for its arm tests);
 * stronger tubes: the baseline with pam_confinement far above Ch. 5's (what Ch. 6 would
   need; a diagnosis, not a calibration);
 * K sub-segments (+ tube bending): every bare section as K constant-curvature arcs of
@@ -62,6 +64,11 @@ the Ch. 3 statements, docs/arm_statics.md)."""
 STRONGER_TUBES = (150.0, 600.0)
 """pam_confinement values far above the Ch. 5 calibration (14), run to show how strong the
 bare tubes would have to be for the Ch. 6 ratios; a diagnosis, not a fit."""
+
+CEILINGS = (414.0e3, 345.0e3)
+"""Pa: lower pressure ceilings of the Ch. 5 and Ch. 6 ramps (60 and 50 psi). The seed states
+no ceiling for its arm tests; 621 kPa (90 psi) is that of its PAM tests (Chs. 2-4). At
+276 kPa (40 psi) no confinement in [1, 1000] bends the bare section 30 deg with 500 g."""
 
 DEFAULT_CONFINEMENT = default_arm(1).sections[0].pam_confinement
 
@@ -148,25 +155,26 @@ class SubsegmentArm:
         return self.first[i] + self.counts[i] - 1
 
 
-def largest_angle(model, payload):
-    """Largest angle of a one-section arm as PAM 1 is ramped 0-621 kPa in 28 steps."""
+def largest_angle(model, payload, ceiling=P_MAX_GAUGE):
+    """Largest angle of a one-section arm as PAM 1 is ramped 0-ceiling in 28 steps."""
     ramp, best = PressureRamp(model, payload), 0.0
-    for level in np.linspace(0.0, P_MAX_GAUGE, 28)[1:]:
+    for level in np.linspace(0.0, ceiling, 28)[1:]:
         solution = ramp.advance(model.pressures([level, 0.0, 0.0]))
         if solution.converged:
             best = max(best, float(solution.theta[model.section_end(0)]))
     return best
 
 
-def tip_points(model, payload, n_steps=8):
-    """Tip points of the 27 one-active-PAM motions, distal first (pamarm.arm.workspace)."""
+def tip_points(model, payload, n_steps=8, ceiling=P_MAX_GAUGE):
+    """Tip points of the 27 one-active-PAM motions ramped to ceiling, distal first
+    (pamarm.arm.workspace)."""
     points, failures = [], 0
     for combination in combinations(model.arm.n_sections):
         ramp = PressureRamp(model, payload)
         points.append(ramp.tip())
         pressures = np.zeros(3 * model.arm.n_sections)
         for section in reversed(range(model.arm.n_sections)):
-            for level in np.linspace(P_MAX_GAUGE / n_steps, P_MAX_GAUGE, n_steps):
+            for level in np.linspace(ceiling / n_steps, ceiling, n_steps):
                 pressures[3 * section + combination[section]] = level
                 solution = ramp.advance(model.pressures(pressures))
                 failures += not solution.converged
@@ -174,13 +182,13 @@ def tip_points(model, payload, n_steps=8):
     return planar_projection(np.array(points), model.arm.gravity), failures
 
 
-def calibrated(options):
+def calibrated(options, ceiling=P_MAX_GAUGE):
     """pam_confinement at which the variant's bare section reaches 30 deg with 500 g."""
     bare = with_ossicles(default_arm(1), False)
 
     def excess(log_c):
         model = SubsegmentArm(with_confinement(bare, float(np.exp(log_c))), **options)
-        return largest_angle(model, 0.5) - np.radians(30.0)
+        return largest_angle(model, 0.5, ceiling) - np.radians(30.0)
 
     low, high = np.log(0.2), np.log(1000.0)
     if excess(low) > 0.0 or excess(high) < 0.0:
@@ -240,29 +248,35 @@ def main():
                 ("2 sub-segments + tube bending", {"segments": 2, "tube_bending": True}),
                 ("3 sub-segments + tube bending", {"segments": 3, "tube_bending": True}),
                 ("no dead band (P_DB = 0, both arms)", {"pam_deadband": NO_DEADBAND})]
+    rows = [(name, options, None, P_MAX_GAUGE) for name, options in variants]
+    rows += [(f"ramps to {ceiling / 1e3:g} kPa in Ch. 5 and Ch. 6 (the seed gives no ceiling)",
+              {}, None, ceiling) for ceiling in CEILINGS]
+    rows += [(f"baseline at c = {c:g} (not Ch. 5: what Ch. 6 would take)", {}, c, P_MAX_GAUGE)
+             for c in STRONGER_TUBES]
+    rows += [(f"bending limit at c = {STRONGER_TUBES[-1]:g} (not Ch. 5)", {"bending_limit": True},
+              STRONGER_TUBES[-1], P_MAX_GAUGE)]
     print(f"variant | bare 500 g at the default c = {DEFAULT_CONFINEMENT:g} (deg) | c (Ch. 5) | bare 0 / 500 / 1134 g (deg) | bare area 0 / 250 g (cm^2) | "
           "ratio unloaded (sweep mean) | ratio 0 g, 250 g (s = 0.091) | unconverged")
-    for name, options, confinement in [(n, o, None) for n, o in variants] + [
-            (f"baseline at c = {c:g} (not Ch. 5: what Ch. 6 would take)", {}, c)
-            for c in STRONGER_TUBES] + [
-            (f"bending limit at c = {STRONGER_TUBES[-1]:g} (not Ch. 5)", {"bending_limit": True},
-             STRONGER_TUBES[-1])]:
-        confinement = calibrated(options) if confinement is None else confinement
+    for name, options, confinement, ceiling in rows:
+        confinement = calibrated(options, ceiling) if confinement is None else confinement
         one = SubsegmentArm(with_confinement(with_ossicles(default_arm(1), False), confinement),
                             **options)
-        angles = [np.degrees(largest_angle(one, load)) for load in (0.0, 0.5, 1.134)]
+        angles = [np.degrees(largest_angle(one, load, ceiling)) for load in (0.0, 0.5, 1.134)]
         default = np.degrees(largest_angle(SubsegmentArm(with_ossicles(default_arm(1), False),
-                                                         **options), 0.5))
+                                                         **options), 0.5, ceiling))
         three = SubsegmentArm(with_confinement(with_ossicles(default_arm(3), False),
                                                confinement), **options)
         bare, failures = {}, 0
         if "pam_deadband" in options:
             own = SubsegmentArm(default_arm(3), pam_deadband=options["pam_deadband"])
             ossicle = {load: tip_points(own, load)[0] for load in LOADS}
+        elif ceiling != P_MAX_GAUGE:
+            ossicle = {load: tip_points(SubsegmentArm(default_arm(3)), load, ceiling=ceiling)[0]
+                       for load in LOADS}
         else:
             ossicle = braced_points
         for load in LOADS:
-            bare[load], failed = tip_points(three, load)
+            bare[load], failed = tip_points(three, load, ceiling=ceiling)
             failures += failed
         areas = {load: bounded_region(bare[load]).area for load in LOADS}
         ratios = {load: bounded_region(ossicle[load]).area / areas[load] for load in LOADS}
@@ -270,7 +284,7 @@ def main():
                          for s in SEED_SHRINK_SWEEP])
         print(f"{name} | {default:.1f} | {confinement:.3g} | {angles[0]:.1f} / {angles[1]:.1f} / {angles[2]:.1f}"
               f" | {areas[0.0] * 1e4:.0f} / {areas[0.25] * 1e4:.0f} | {sweep:.3g} | "
-              f"{ratios[0.0]:.3g}, {ratios[0.25]:.3g} | {failures}")
+              f"{ratios[0.0]:.3g}, {ratios[0.25]:.3g} | {failures}", flush=True)
     print(f"seed: ratio unloaded 1.15 (sweep mean), 2.6 at 250 g; {time.perf_counter() - start:.0f} s, "
           f"load average {os.getloadavg()[0]:.1f}")
 

@@ -19,7 +19,9 @@ Variants of the bare section:
   theta^2 / (2 L_j) per PAM, no fitted number;
 * no dead band: the arm PAM without its 186.8 kPa Ch. 3 dead band (the preset before issue
   16 item 4) in both arms;
-* ramp ceiling: both arms ramped to 414 or 345 kPa instead of 621 kPa in Ch. 5 (recalibrated)
+* post-buckling slope: the folded tubes' force rising faster than the elastica's (20 and
+  60 N/m instead of F_cr / (2 L0));
+* ramp ceiling: both arms ramped to 414, 345 or 276 kPa instead of 621 kPa in Ch. 5 (recalibrated)
   and Ch. 6 (the seed states no ceiling for its arm tests);
 * stronger tubes: the baseline with pam_confinement far above Ch. 5's (what Ch. 6 would
   need; a diagnosis, not a calibration);
@@ -65,10 +67,17 @@ STRONGER_TUBES = (150.0, 600.0)
 """pam_confinement values far above the Ch. 5 calibration (14), run to show how strong the
 bare tubes would have to be for the Ch. 6 ratios; a diagnosis, not a fit."""
 
-CEILINGS = (414.0e3, 345.0e3)
-"""Pa: lower pressure ceilings of the Ch. 5 and Ch. 6 ramps (60 and 50 psi). The seed states
-no ceiling for its arm tests; 621 kPa (90 psi) is that of its PAM tests (Chs. 2-4). At
-276 kPa (40 psi) no confinement in [1, 1000] bends the bare section 30 deg with 500 g."""
+POST_SLOPES = (20.0, 60.0)
+"""N/m: post-buckling slopes of the folded tubes above the elastica's F_cr / (2 L0), as a
+tube confined by its braid and its neighbours might have (the seed gives none)."""
+
+CEILINGS = (414.0e3, 345.0e3, 276.0e3)
+"""Pa: lower pressure ceilings of the Ch. 5 and Ch. 6 ramps (60, 50 and 40 psi). The seed
+states no ceiling for its arm tests; 621 kPa (90 psi) is that of its PAM tests (Chs. 2-4)."""
+
+WEAKEST_CONFINEMENT, STRONGEST_CONFINEMENT = 0.2, 1000.0
+"""The pam_confinement range the Ch. 5 calibration searches (from a fifth of the free tube's
+buckling load)."""
 
 DEFAULT_CONFINEMENT = default_arm(1).sections[0].pam_confinement
 
@@ -79,7 +88,7 @@ class SubsegmentArm:
     and angles). Ossicle sections stay one arc with the model's own stack and limit."""
 
     def __init__(self, arm, segments=1, tube_bending=False, bending_limit=False,
-                 pam_deadband=None):
+                 pam_deadband=None, post_slope=None):
         self.arm, self.segments = arm, segments
         self.counts = [1 if s.ossicles else segments for s in arm.sections]
         subs = []
@@ -114,7 +123,7 @@ class SubsegmentArm:
             for j in range(3):
                 parts = [3 * (first + k) + j for k in range(count)]
                 energy = energy + column_potential(pam, sum(q[t] for t in parts),
-                                                   section.pam_confinement)
+                                                   section.pam_confinement, post_slope)
                 for t in parts:
                     forces[t] = actuator_force(pam, section.rest_length + count * q[t], P[t],
                                                arm.pam_model)
@@ -190,7 +199,7 @@ def calibrated(options, ceiling=P_MAX_GAUGE):
         model = SubsegmentArm(with_confinement(bare, float(np.exp(log_c))), **options)
         return largest_angle(model, 0.5, ceiling) - np.radians(30.0)
 
-    low, high = np.log(0.2), np.log(1000.0)
+    low, high = np.log(WEAKEST_CONFINEMENT), np.log(STRONGEST_CONFINEMENT)
     if excess(low) > 0.0 or excess(high) < 0.0:
         return float("nan")
     return float(np.exp(brentq(excess, low, high, xtol=1e-3)))
@@ -249,6 +258,8 @@ def main():
                 ("3 sub-segments + tube bending", {"segments": 3, "tube_bending": True}),
                 ("no dead band (P_DB = 0, both arms)", {"pam_deadband": NO_DEADBAND})]
     rows = [(name, options, None, P_MAX_GAUGE) for name, options in variants]
+    rows += [(f"post-buckling slope {slope:g} N/m (the elastica's: 4.6 N/m at c = 14)",
+              {"post_slope": slope}, None, P_MAX_GAUGE) for slope in POST_SLOPES]
     rows += [(f"ramps to {ceiling / 1e3:g} kPa in Ch. 5 and Ch. 6 (the seed gives no ceiling)",
               {}, None, ceiling) for ceiling in CEILINGS]
     rows += [(f"baseline at c = {c:g} (not Ch. 5: what Ch. 6 would take)", {}, c, P_MAX_GAUGE)
@@ -259,6 +270,14 @@ def main():
           "ratio unloaded (sweep mean) | ratio 0 g, 250 g (s = 0.091) | unconverged")
     for name, options, confinement, ceiling in rows:
         confinement = calibrated(options, ceiling) if confinement is None else confinement
+        if np.isnan(confinement):
+            ends = [np.degrees(largest_angle(SubsegmentArm(with_confinement(
+                with_ossicles(default_arm(1), False), c), **options), 0.5, ceiling))
+                for c in (WEAKEST_CONFINEMENT, STRONGEST_CONFINEMENT)]
+            print(f"{name} | no c gives Ch. 5: 500 g reaches {ends[0]:.1f} deg at c = "
+                  f"{WEAKEST_CONFINEMENT:g}, {ends[1]:.1f} deg at c = {STRONGEST_CONFINEMENT:g}",
+                  flush=True)
+            continue
         one = SubsegmentArm(with_confinement(with_ossicles(default_arm(1), False), confinement),
                             **options)
         angles = [np.degrees(largest_angle(one, load, ceiling)) for load in (0.0, 0.5, 1.134)]

@@ -27,6 +27,7 @@ def test_tube_constants_from_the_preset():
     assert axial == pytest.approx(E * np.pi * (R0 ** 2 - r0 ** 2) / L0)
     assert post == pytest.approx(critical / (2 * L0))          # elastica, P/Pcr = 1 + D/2L
     assert column_constants(PAM, 13.0)[0] == pytest.approx(13.0 * critical)
+    assert column_constants(PAM, 13.0, post_slope=20.0)[2] == 20.0   # the study's override
 
 
 def test_bare_section_law_through_the_buckling_point():
@@ -61,6 +62,9 @@ def test_column_energy_is_consistent_with_its_force():
     shifted = delta - 0.5e-4                                          # smooth_hinge onset
     assert -float(dU(-delta)[0]) == pytest.approx(column_force(PAM, shifted, 13.0), rel=1e-12)
     assert float(dU(-delta)[1]) > 0.0
+    stiffer = ca.Function("dU", [q], [ca.gradient(column_potential(PAM, q, 13.0, 20.0), q)])
+    assert -float(stiffer(-delta)[0]) == pytest.approx(column_force(PAM, shifted, 13.0, 20.0),
+                                                       rel=1e-12)
 
 
 def test_stack_engages_smoothly_and_only_when_shortened():

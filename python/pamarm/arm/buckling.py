@@ -43,18 +43,19 @@ def buckling_load(p) -> float:
     return load if is_symbolic(load) else float(load)
 
 
-def column_constants(p, confinement=1.0) -> tuple:
+def column_constants(p, confinement=1.0, post_slope=None) -> tuple:
     """(F_cr, k, k_post): buckling load (N, confinement times Euler's), axial and
-    post-buckling stiffness (N/m)."""
+    post-buckling stiffness (N/m; the elastica's F_cr / (2 L0) unless post_slope is given,
+    as the study of benchmarks/bench_bare_sections.py does)."""
     area, _ = _tube(p)
     critical = confinement * buckling_load(p)
-    return critical, p.stress_intercepts[0] * area / p.rest_length, \
-        critical / (2.0 * p.rest_length)
+    post = critical / (2.0 * p.rest_length) if post_slope is None else post_slope
+    return critical, p.stress_intercepts[0] * area / p.rest_length, post
 
 
-def column_force(p, compression, confinement=1.0):
+def column_force(p, compression, confinement=1.0, post_slope=None):
     """Compressive force (N, positive pushes) of the tube at a compression delta >= 0 (m)."""
-    critical, axial, post = column_constants(p, confinement)
+    critical, axial, post = column_constants(p, confinement, post_slope)
     return critical * tanh(axial * compression / critical) + post * compression
 
 
@@ -63,9 +64,9 @@ def _log_cosh(x):
     return x + log1p(exp(-2.0 * x)) - np.log(2.0)
 
 
-def column_potential(p, q, confinement=1.0):
+def column_potential(p, q, confinement=1.0, post_slope=None):
     """Energy (J) of the tube of a PAM whose length changed by q (compressed for q < 0)."""
-    critical, axial, post = column_constants(p, confinement)
+    critical, axial, post = column_constants(p, confinement, post_slope)
     delta = smooth_hinge(-q, COLUMN_ONSET)
     return critical * critical / axial * _log_cosh(axial * delta / critical) \
         + 0.5 * post * delta * delta

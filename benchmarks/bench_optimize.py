@@ -15,8 +15,9 @@ IPOPT iterations vs intervals, the Hessian and degree levers, the re-integration
 each degree, and inverse statics per pose.
 
 Run: .venv/bin/python benchmarks/bench_optimize.py [--formulation equilibrium collocation quasi-static]
-     [--duration 2] [--targets 20] [--intervals 20 50 100] [--degree 2] [--levers]
-     [--reaches] [--accuracy]
+     [--duration 2] [--targets 20] [--only 1 12 18] [--intervals 20 50 100] [--degree 2]
+     [--levers] [--reaches] [--accuracy]
+(--only: just those rows of the spread, numbered as in docs/optimize.md's tables.)
 """
 
 import argparse
@@ -71,6 +72,13 @@ plant's defaults."""
 def playback_errors(plant, trajectory):
     """(rest, path) distances (m) of the full plant's tip from the plan: at the end of a
     HOLD_SECONDS hold, and the largest over the plan's nodes."""
+    rest, distances = playback_distances(plant, trajectory)
+    return rest, float(np.max(distances))
+
+
+def playback_distances(plant, trajectory):
+    """(rest, distances): the full plant's tip from the plan at the end of a HOLD_SECONDS
+    hold (m) and at each of the plan's nodes (N + 1,) (m), the plan played open loop."""
     dt = trajectory.time[1] - trajectory.time[0]
     states = plant.simulate(trajectory.states[0], trajectory.commands, dt, controls="setpoint",
                             **PLAYBACK_TOLERANCES)
@@ -80,22 +88,27 @@ def playback_errors(plant, trajectory):
     def tip(x):
         return np.asarray(plant.model.tip_position(x[:plant.n])).ravel()
 
-    path = max(np.linalg.norm(tip(x) - t) for x, t in zip(states, trajectory.tip))
-    return float(np.linalg.norm(tip(held[-1]) - trajectory.tip[-1])), float(path)
+    distances = np.array([np.linalg.norm(tip(x) - t) for x, t in zip(states, trajectory.tip)])
+    return float(np.linalg.norm(tip(held[-1]) - trajectory.tip[-1])), distances
 
 
-def spread(plant, formulation, duration, count):
-    """The issue-15 figures of one formulation over `count` spread targets; prints a row
-    per target and the summary (wall seconds and process CPU seconds of each solve)."""
+def spread(plant, formulation, duration, count, only=None):
+    """The issue-15 figures of one formulation over `count` spread targets (only: just the
+    targets of these indices); prints a row per target and the summary (wall seconds and
+    process CPU seconds of each solve). The equilibrium rows also give the time of the
+    largest open-loop distance from the plan."""
     hanging = np.asarray(plant.model.tip_position(plant.hanging_state()[:plant.n])).ravel()
     started = time.perf_counter()
     problem = FORMULATIONS[formulation](plant, 50)
     settings = tracking_settings() if formulation == "equilibrium" else None
-    print(f"{formulation}: built in {time.perf_counter() - started:.1f} s; {count} targets, "
+    chosen = f"{count}" if only is None else f"{len(only)} of {count}"
+    print(f"{formulation}: built in {time.perf_counter() - started:.1f} s; {chosen} targets, "
           f"{duration} s reaches")
-    print("kind      reach_mm cold_it cold_s cold_cpu warm_it warm_s rest_mm path_mm")
+    print("  # kind      reach_mm cold_it cold_s cold_cpu warm_it warm_s rest_mm path_mm")
     rows = []
-    for kind, tip in spread_targets(plant.model, count, payload=plant.payload):
+    for index, (kind, tip) in enumerate(spread_targets(plant.model, count, payload=plant.payload)):
+        if only is not None and index not in only:
+            continue
         row = {"kind": kind, "reach": np.linalg.norm(tip - hanging)}
         try:
             wall, cpu = time.perf_counter(), time.process_time()
@@ -106,9 +119,11 @@ def spread(plant, formulation, duration, count):
             wall = time.perf_counter()
             warm = problem.solve(ReachTarget(tuple(tip + inward), duration), warm=cold)
             row.update(warm_s=time.perf_counter() - wall, warm_it=warm.iterations)
-            row["rest"], row["path"] = playback_errors(plant, cold)
+            row["rest"], distances = playback_distances(plant, cold)
+            row["path"] = float(np.max(distances))
             if formulation == "equilibrium":
                 row["open_rest"], row["open_path"] = row["rest"], row["path"]
+                row["open_at"] = float(cold.time[int(np.argmax(distances))])
                 tracked = track_plan(plant, cold, settings, HOLD_SECONDS, **PLAYBACK_TOLERANCES)
                 row.update(rest=tracked["rest"], path=tracked["path"],
                            mpc_ms=1e3 * np.median(tracked["solve_times"]),
@@ -117,13 +132,14 @@ def spread(plant, formulation, duration, count):
             row["failed"] = str(error)[:100]
         rows.append(row)
         if "failed" in row:
-            print(f"{kind:9s} {1e3 * row['reach']:8.1f} failed: {row['failed']}")
+            print(f"{index:3d} {kind:9s} {1e3 * row['reach']:8.1f} failed: {row['failed']}")
         elif "rest" in row:
-            print(f"{kind:9s} {1e3 * row['reach']:8.1f} {row['cold_it']:7d} {row['cold_s']:6.2f} "
+            print(f"{index:3d} {kind:9s} {1e3 * row['reach']:8.1f} {row['cold_it']:7d} {row['cold_s']:6.2f} "
                   f"{row['cold_cpu']:8.2f} {row['warm_it']:7d} {row['warm_s']:6.3f} "
                   f"{1e3 * row['rest']:7.3f} {1e3 * row['path']:7.2f}"
-                  + (f"  open loop {1e3 * row['open_rest']:.2f} / {1e3 * row['open_path']:.2f} mm,"
-                     f" mpc {row['mpc_ms']:.1f} ms" if "mpc_ms" in row else ""), flush=True)
+                  + (f"  open loop {1e3 * row['open_rest']:.2f} / {1e3 * row['open_path']:.2f} mm"
+                     f" (at {row['open_at']:.2f} s), mpc {row['mpc_ms']:.1f} ms"
+                     if "mpc_ms" in row else ""), flush=True)
     solved = [r for r in rows if "rest" in r]
 
     def stat(key, scale=1.0):
@@ -178,6 +194,8 @@ def main():
                         default=["equilibrium", "quasi-static", "collocation"])
     parser.add_argument("--duration", type=float, default=2.0, help="reach duration (s)")
     parser.add_argument("--targets", type=int, default=20, help="spread targets (0: none)")
+    parser.add_argument("--only", type=int, nargs="+", metavar="INDEX",
+                        help="just these of the spread targets (0-based, as the docs' #)")
     parser.add_argument("--intervals", type=int, nargs="+", default=[],
                         help="collocation cold/warm on the bench reach at these intervals")
     parser.add_argument("--degree", type=int, default=2)
@@ -187,10 +205,13 @@ def main():
     parser.add_argument("--accuracy", action="store_true",
                         help="re-integration error per degree and intervals")
     args = parser.parse_args()
+    if args.only is not None and not all(0 <= i < args.targets for i in args.only):
+        parser.error(f"--only: indices of the {args.targets} spread targets (0..{args.targets - 1})")
     if args.targets:
         fmu_plant = ActuatedArm.from_build(ArmBuild())
         for formulation in args.formulation:
-            spread(fmu_plant, formulation, args.duration, args.targets)
+            spread(fmu_plant, formulation, args.duration, args.targets,
+                   None if args.only is None else set(args.only))
     if not (args.intervals or args.levers or args.reaches or args.accuracy):
         return
     plant = ActuatedArm(ArmModel(default_arm(3), damping=DEFAULT_DAMPING))

@@ -45,6 +45,23 @@ def test_reach_target_playback_through_pressure_pids_reaches_the_inverse_statics
     assert 0.3 * target.pressures[0] < halfway["chamber1.p_gauge"] < 0.7 * target.pressures[0]
 
 
+def test_start_at_hanging_starts_the_coupled_arm_at_rest_with_its_chambers_at_the_floor(tmp_path):
+    """The playback with its arm's start_at = "hanging": the chambers start at the top of
+    their PAMs' 186.8 kPa dead band, where the table holds them until 0.2 s, and the arm at
+    the hanging pose of those pressures, so nothing moves before the ramp (as shipped, from
+    vented chambers and q = 0, the PIDs fill the chambers past the floor and the tip moves
+    0.7 mm)."""
+    scenario = load_scenario(SCENARIO).override({"components.arm.start_at": "hanging",
+                                                 "master.stop_time": "0.2s", "master.output_interval": "1ms"})
+    frame = run_scenario(scenario, tmp_path, plots=False, echo=lambda line: None)[0][1].frame
+    pressures = frame[[f"chamber{k}.p_gauge" for k in (1, 2, 3)]].to_numpy()
+    assert np.allclose(pressures[0], 187.8e3, rtol=0.0, atol=1e-6)
+    assert np.max(np.abs(pressures - 187.8e3)) < 1.0                      # Pa
+    tip = frame[[f"arm.tip_position[{k}]" for k in (1, 2, 3)]].to_numpy()
+    assert np.max(np.linalg.norm(tip - tip[0], axis=1)) < 1e-6             # m
+    assert np.max(np.abs(frame[[f"arm.q[{k}]" for k in (1, 2, 3)]].to_numpy()[0])) > 1e-5   # hanging, not q = 0
+
+
 def test_pressure_pid_block_is_validated():
     data = {"master": {"stop_time": 1.0}, "blocks": {"pid": {"type": "pressure_pid", "kp": 1e-5}}}
     with pytest.raises(InputError, match=r"blocks.pid.n=None: expected a value"):

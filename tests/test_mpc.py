@@ -19,6 +19,7 @@ from pamarm.errors import InputError, PamarmError
 from pamarm.pam.force_balance import DEADBAND_WIDTH
 from pamarm.plant import ActuatedArm
 from pamarm.scenarios import load_scenario
+from pamarm.scenarios.plant import scenario_plant
 from pamarm.scenarios.runner import run_scenario
 from pamarm.units import P_ATM
 
@@ -191,10 +192,11 @@ def test_the_set_point_floor_is_the_top_of_each_pams_dead_band(plant, pose):
 
 
 def test_a_singular_prediction_is_an_error_not_nan_set_points(plant):
-    """At the state a co-simulation starts from (q = 0, no pressure) the seed's slack PAMs sit
-    at their free length and the stack is not engaged: the static balance has no stiffness,
-    so the quasi-static prediction cannot be solved; the MPC says so instead of sending NaN
-    set points (the inertial model, whose stage Jacobian holds M / h^2, solves it)."""
+    """At q = 0 with vented chambers (where the arm and chamber FMUs start without start
+    values) the seed's slack PAMs sit at their free length and the stack is not engaged: the
+    static balance has no stiffness, so the quasi-static prediction cannot be solved; the
+    MPC says so instead of sending NaN set points (the inertial model, whose stage Jacobian
+    holds M / h^2, solves it)."""
     n = plant.n
     x = np.concatenate([np.zeros(2 * n), np.full(n, P_ATM), np.zeros(n)])
     quasi_static = RtiMpc(plant, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0),
@@ -337,8 +339,11 @@ def test_settings_refuse_bad_values_naming_the_field():
 
 def test_mpc_tracks_the_circle_and_recovers_from_a_payload_step(tmp_path):
     """A short mpc_track: converge from hanging in 1 s, track, a 100 g payload at 1.6 s.
-    Bounds with margin over what was measured (the tip within 0.18 mm of the target over
-    1.0-1.6 s, 2.4 mm peak after the step, 0.38 mm over 2.3-2.6 s)."""
+    Bounds with margin over what was measured (the tip within 0.023 mm of the target over
+    1.0-1.6 s, 2.9 mm peak after the step, 0.047 mm over 2.3-2.6 s). The run starts where
+    the arm's start_at = "hanging" puts it: every chamber at its PAM's floor (187.8 kPa
+    gauge, the top of the dead band; from vented chambers the MPC is blind while they fill
+    through it), the arm at the hanging pose of those pressures."""
     scenario = load_scenario(SCENARIO).override({
         "master.stop_time": "2.6s", "blocks.load.time": "1.6s", "blocks.mpc.tracking_from": "1s"})
     reports = []
@@ -352,6 +357,10 @@ def test_mpc_tracks_the_circle_and_recovers_from_a_payload_step(tmp_path):
         return error[(t >= start - 1e-9) & (t < stop - 1e-9)].max()
 
     assert worst(0.0, 0.1) > 0.05                       # it starts 58 mm away, hanging
+    first = frame.iloc[0]
+    assert np.allclose([first[f"chamber{k}.p_gauge"] for k in range(1, 10)], 187.8e3, rtol=0.0, atol=1e-6)
+    hanging = scenario_plant(scenario).hanging_state()[:9]
+    assert np.allclose([first[f"arm.q[{k}]"] for k in range(1, 10)], hanging, rtol=0.0, atol=1e-12)
     assert worst(1.0, 1.6) < 1e-3
     assert 1e-3 < worst(1.6, 2.0) < 10e-3               # the payload step disturbs it ...
     assert worst(2.3, 2.6) < 1.5e-3                     # ... and it is back

@@ -97,3 +97,43 @@ def test_the_tracked_reachs_overrides_reach_its_equilibrium_plan(tmp_path):
     assert trajectory.commands.shape == (20, 9) and trajectory.time[-1] == 1.5
     assert np.linalg.norm(trajectory.tip[-1] - target) < 1e-6
     assert np.max(trajectory.commands - P_ATM) <= 300e3
+
+
+def test_start_at_hanging_starts_the_arm_and_its_chambers_at_the_plants_hanging_state():
+    """mpc_track's arm has start_at = "hanging": every chamber that feeds it starts at its
+    PAM's floor (the top of the 186.8 kPa dead band, absolute on the port), the arm at the
+    hanging pose of those pressures; a start table's value is kept over it."""
+    from pamarm.scenarios.plant import start_values
+
+    scenario = load_scenario(SCENARIOS / "mpc_track.toml")
+    plant = scenario_plant(scenario)
+    hanging = plant.hanging_state()
+    starts = start_values(scenario)
+    assert np.allclose(plant.pressure_floor, 187.8e3)
+    for k in range(1, 10):
+        assert starts[f"chamber{k}"] == {"pressure": pytest.approx(P_ATM + 187.8e3, abs=1e-6)}
+        assert starts[f"valve{k}"] == {}
+    assert np.allclose([starts["arm"][f"q[{k}]"] for k in range(1, 10)], hanging[plant.layout.q],
+                       rtol=0.0, atol=1e-12)
+    assert np.max(np.abs(hanging[plant.layout.q])) > 5e-5    # not the FMU's own q = 0
+    kept = start_values(scenario.override({"components.chamber2.start": {"pressure": "200kPa"}}))
+    assert kept["chamber2"] == {"pressure": "200kPa"} and kept["chamber1"] == starts["chamber1"]
+
+
+def test_start_at_hanging_carries_the_scenarios_payload_and_is_only_an_arms_key(tmp_path):
+    from pamarm.scenarios.plant import start_values
+    from pamarm.scenarios.spec import ScenarioError
+
+    shipped = load_scenario(SCENARIOS / "section_setpoint_playback.toml")   # [payload] into arm.payload_mass
+    assert start_values(shipped)["chamber1"] == {} and start_values(shipped)["arm"] == {}
+    scenario = shipped.override({"components.arm.start_at": "hanging"})
+    plant = scenario_plant(scenario)
+    for mass in (0.0, 0.25):
+        starts = start_values(scenario.override({"payload.mass": mass}))
+        expected = plant.hanging_state(mass)[plant.layout.q]
+        assert np.allclose([starts["arm"][f"q[{k}]"] for k in (1, 2, 3)], expected, rtol=0.0, atol=1e-12)
+    assert not np.allclose(plant.hanging_state(0.25)[plant.layout.q], plant.hanging_state(0.0)[plant.layout.q])
+    for key, value in (("components.arm.start_at", "standing"), ("components.chamber1.start_at", "hanging"),
+                       ("components.supply.start_at", "hanging")):
+        with pytest.raises(ScenarioError, match=rf"{key}='{value}'"):
+            shipped.override({key: value})

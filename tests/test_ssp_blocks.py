@@ -398,6 +398,40 @@ def test_importers_run_the_pressure_pids_as_pamarm_runs_jacobi(playback, importe
     assert max(errors.values()) <= 1e-9, errors
 
 
+def test_an_arms_hanging_start_is_exported_and_ecos_starts_there(tmp_path):
+    """section_setpoint_playback with its arm's start_at = "hanging": the SSP binds every
+    chamber's `pressure` to the floor (187.8 kPa gauge) and the arm's q[k] to the hanging
+    pose, and ecos runs it as `pamarm run` Jacobi does, still at rest while the table holds
+    the floor. (libcosim ignores these bindings: its SSP loader sets parameters and inputs
+    only, and these are states; docs/cosim.md.)"""
+    import xml.etree.ElementTree as ET
+
+    from pamarm.scenarios.plant import start_values
+
+    scenario = load_scenario(SCENARIOS / "section_setpoint_playback.toml").override(
+        {"components.arm.start_at": "hanging", "master.stop_time": 0.05, "master.algorithm": "jacobi",
+         "master.output_interval": "1ms"})
+    starts = start_values(scenario)
+    archive = export_ssp(scenario, fmu_paths(scenario), tmp_path / "hanging.ssp", warn=lambda m: None)
+    with zipfile.ZipFile(archive) as opened:
+        root = ET.fromstring(opened.read("SystemStructure.ssd"))
+    bound = {}
+    for component in root.iter("{http://ssp-standard.org/SSP1/SystemStructureDescription}Component"):
+        for parameter in component.iter("{http://ssp-standard.org/SSP1/SystemStructureParameterValues}Parameter"):
+            value = next(iter(parameter)).get("value")
+            bound.setdefault(component.get("name"), {})[parameter.get("name")] = float(value)
+    for k in (1, 2, 3):
+        assert bound[f"chamber{k}"]["pressure"] == pytest.approx(101325.0 + 187.8e3, abs=1e-6)
+        assert bound["arm"][f"q[{k}]"] == pytest.approx(starts["arm"][f"q[{k}]"], rel=1e-12)
+    names = ["chamber1.p", "chamber3.p", "arm.q[1]", "arm.tip_position[3]"]
+    ours = run_scenario(scenario, tmp_path / "run", plots=False, echo=lambda line: None)[0][1].frame
+    result = run_ssp("ecospy", archive, 0.05, scenario.master["step"], names, SSP_PARAMETER_SET)
+    assert result["chamber1.p"][0] == pytest.approx(101325.0 + 187.8e3, abs=1.0)
+    assert np.ptp(result["arm.tip_position[3]"]) < 1e-6                  # at rest
+    errors = _relative_errors(result, ours, names)
+    assert max(errors.values()) <= 1e-9, errors
+
+
 @pytest.fixture(scope="module")
 def reach(tmp_path_factory):
     """reach_target exported by `pamarm ssp` (its OCP solved first, the plan written beside

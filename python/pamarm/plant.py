@@ -221,12 +221,14 @@ class ActuatedArm:
         return ca.Function("setpoint_ode", [ca.vertcat(q, qd, p), u], [xdot], ["x", "u"],
                            ["xdot"], {"cse": True})
 
-    def hanging_state(self) -> np.ndarray:
+    def hanging_state(self, payload: float | None = None) -> np.ndarray:
         """x at the hanging equilibrium at rest, valves closed, every chamber at its
-        pressure_floor (pre-charged to its PAM's dead band; zero gauge without one)."""
+        pressure_floor (pre-charged to its PAM's dead band; zero gauge without one), carrying
+        `payload` (kg; default the plant's own, `payload`)."""
         floor = self.pressure_floor
-        q = forward_statics(self.model, floor, self.payload).q if np.any(floor > 0.0) \
-            else PressureRamp(self.model, self.payload).q
+        mass = self.payload if payload is None else payload
+        q = forward_statics(self.model, floor, mass).q if np.any(floor > 0.0) \
+            else PressureRamp(self.model, mass).q
         return np.concatenate([q, np.zeros(self.n), P_ATM + floor, np.zeros(self.n)])
 
     @property

@@ -147,24 +147,21 @@ def start_at_plan(scenario: Scenario, trajectory) -> None:
     """Start the scenario's arm component where the plan starts: its q[k] start values the
     plan's first state (the hanging arm at rest, its chambers at their dead band, for a
     first reach), and the pressure of each pam_chamber whose p feeds the arm's p[k] the
-    plan's; start values the components' start tables set are kept. Otherwise the arm FMU
-    starts at q = 0, out of equilibrium, and drops 0.2 mm as the plan begins, and chambers
-    at atmospheric pressure fill through the dead band while the plan moves."""
-    from .plant import ARM_COMPONENTS
+    plan's (plant.arm_starts); start values the components' start tables set are kept.
+    Otherwise the arm FMU starts at q = 0, out of equilibrium, and drops 0.2 mm as the plan
+    begins, and chambers at atmospheric pressure fill through the dead band while the plan
+    moves."""
+    from .plant import ARM_COMPONENTS, arm_starts
 
     arms = [c for c in scenario.components if c.component in ARM_COMPONENTS]
     if len(arms) != 1:
         return
     state = trajectory.states[0]
-    for k, value in enumerate(state[trajectory.layout.q], 1):
-        arms[0].start.setdefault(f"q[{k}]", float(value))
-    feeds = {link.target: link.source for link in scenario.connections}
     components = {c.name: c for c in scenario.components}
-    for k, value in enumerate(state[trajectory.layout.p], 1):
-        unit, _, variable = feeds.get(f"{arms[0].name}.p[{k}]", "").partition(".")
-        chamber = components.get(unit)
-        if chamber is not None and chamber.component == "pam_chamber" and variable == "p":
-            chamber.start.setdefault("pressure", float(value))
+    for unit, values in arm_starts(scenario, arms[0], state[trajectory.layout.q],
+                                   state[trajectory.layout.p]).items():
+        for variable, value in values.items():
+            components[unit].start.setdefault(variable, value)
 
 
 def reach_summary(frame, plan: OptimalPlan) -> dict:

@@ -9,13 +9,12 @@ import functools
 from typing import TYPE_CHECKING
 
 from ..units import P_ATM, to_si
-from .spec import Scenario, ScenarioError
+from .spec import ARM_COMPONENTS, START_HANGING, Scenario, ScenarioError
 
 if TYPE_CHECKING:   # for the annotations only: imported where used
     from ..arm.build import ArmBuild
     from ..plant import ActuatedArm
 
-ARM_COMPONENTS = ("arm", "arm_section")
 SUPPLY_COMPONENT = "regulated_supply"
 
 
@@ -92,3 +91,49 @@ def _actuated_arm(build: "ArmBuild", pressure: float | None) -> "ActuatedArm":
 
     options = {} if pressure is None else {"supply_pressure": pressure}
     return ActuatedArm.from_build(build, **options)
+
+
+def arm_starts(scenario: Scenario, arm, q, pressures) -> dict:
+    """{unit name: {variable: start value}} that start the arm component `arm` (a
+    ComponentSpec) at the PAM length changes q (m: its q[k]) and each pam_chamber whose p
+    feeds its p[k] at pressures[k] (absolute Pa: the chamber's state `pressure`); qd and
+    the valve spools keep their start values (0). What a plan's start
+    (optimal.start_at_plan) and start_at = "hanging" (hanging_starts) set."""
+    starts = {arm.name: {f"q[{k}]": float(value) for k, value in enumerate(q, 1)}}
+    feeds = {link.target: link.source for link in scenario.connections}
+    components = {c.name: c for c in scenario.components}
+    for k, value in enumerate(pressures, 1):
+        unit, _, variable = feeds.get(f"{arm.name}.p[{k}]", "").partition(".")
+        chamber = components.get(unit)
+        if chamber is not None and chamber.component == "pam_chamber" and variable == "p":
+            starts.setdefault(unit, {})["pressure"] = float(value)
+    return starts
+
+
+def hanging_starts(scenario: Scenario) -> dict:
+    """The start values (as arm_starts) of every arm component with start_at = "hanging": the
+    hanging equilibrium at rest of its plant (ActuatedArm.hanging_state: every chamber at
+    its PAM's pressure_floor, the top of the dead band, valves closed) carrying the
+    [payload] mass if [payload] targets the arm's payload_mass, none otherwise (a payload
+    fed by a block, as mpc_track's step, counts as none at the start). {} without one."""
+    starts = {}
+    for arm in scenario.components:
+        if arm.start_at != START_HANGING:
+            continue
+        field = f"components.{arm.name}.start_at"
+        supplies = _registry_units(scenario, (SUPPLY_COMPONENT,))
+        plant = _actuated_arm(arm_build(scenario, arm.name, field),
+                              supply_pressure(scenario) if len(supplies) == 1 else None)
+        payload = scenario.payload
+        mass = payload["mass"] if payload and payload["target"] == f"{arm.name}.payload_mass" else 0.0
+        state = plant.hanging_state(mass)
+        for unit, values in arm_starts(scenario, arm, state[plant.layout.q], state[plant.layout.p]).items():
+            starts.setdefault(unit, {}).update(values)
+    return starts
+
+
+def start_values(scenario: Scenario) -> dict:
+    """{component name: start values} the FMUs start from: each component's start table
+    (with a plan's start, optimal.start_at_plan) over the hanging starts (hanging_starts)."""
+    hanging = hanging_starts(scenario)
+    return {c.name: {**hanging.get(c.name, {}), **c.start} for c in scenario.components}

@@ -17,7 +17,7 @@ from ..errors import require_integer
 from .blocks import make_block
 from .checks import check_run, check_signals, wants_optimal
 from .optimal import format_reach, play_optimal, progress_printer, reach_summary
-from .plant import build_keywords
+from .plant import build_keywords, start_values
 from .plots import make_plots
 from .spec import Scenario, ScenarioError
 
@@ -44,13 +44,16 @@ def fmu_paths(scenario: Scenario) -> dict:
 
 
 def build_system(scenario: Scenario, paths: dict) -> System:
-    """The co-simulation graph of a scenario with the FMUs at `paths`."""
+    """The co-simulation graph of a scenario with the FMUs at `paths`, each FMU started from
+    its start values (plant.start_values: its start table over an arm's start_at)."""
     system = System(scenario.name)
     slaves = {}
+    starts = start_values(scenario)
     for component in scenario.components:
         slaves[component.name] = system.add(FmuSlave(
             component.name, paths[component.name], fmi_type=component.fmi_type,
-            start_values=component.start, observe=component.observe, step_multiple=component.step_multiple))
+            start_values=starts[component.name], observe=component.observe,
+            step_multiple=component.step_multiple))
     for spec in scenario.blocks:
         system.add(make_block(scenario, spec))
     for link in scenario.connections:

@@ -16,6 +16,13 @@ from pathlib import Path
 from ..errors import InputError, require_bool, require_integer
 from ..units import P_ATM, conversion, parse_quantity, parse_unit, quantity
 
+START_HANGING = "hanging"
+"""components.<arm>.start_at = "hanging": start the arm and the chambers that feed it at the
+plant's hanging equilibrium (pamarm.scenarios.plant.hanging_starts)."""
+ARM_COMPONENTS = ("arm", "arm_section")
+"""The registry components that are an arm: the scenario's plant is built from one, and they
+take start_at."""
+
 OPTIMAL_PLAYBACK = "@optimal"
 """playback file = "@optimal": play what `pamarm optimize` computes for the [optimization]
 targets, solved just before the co-simulation (pamarm.scenarios.optimal.play_optimal)."""
@@ -59,6 +66,7 @@ class ComponentSpec:
     start: dict
     observe: list
     step_multiple: int
+    start_at: str | None = None
 
 
 @dataclass
@@ -311,7 +319,7 @@ def _parse_components(source, table):
         _name(source, prefix, name)
         spec = _table(source, prefix, spec)
         _check_keys(source, prefix + ".", spec, {"component", "fmu", "build", "fmi_version", "fmi_type",
-                                                "start", "observe", "step_multiple"})
+                                                "start", "start_at", "observe", "step_multiple"})
         if ("component" in spec) == ("fmu" in spec):
             raise ScenarioError(source, prefix, sorted(spec), "exactly one of 'component' (registry name) or 'fmu' (file)")
         fmu = spec.get("fmu")
@@ -333,9 +341,16 @@ def _parse_components(source, table):
         if not isinstance(observe, list) or not all(isinstance(v, str) for v in observe):
             raise ScenarioError(source, f"{prefix}.observe", observe, "a list of variable names")
         multiple = _checked(source, require_integer, f"{prefix}.step_multiple", spec.get("step_multiple", 1), 1)
+        start_at = spec.get("start_at")
+        if start_at is not None and start_at != START_HANGING:
+            raise ScenarioError(source, f"{prefix}.start_at", start_at, f"{START_HANGING!r}")
+        if start_at is not None and component not in ARM_COMPONENTS:
+            raise ScenarioError(source, f"{prefix}.start_at", start_at,
+                                f"a key of a registry {' or '.join(ARM_COMPONENTS)} component "
+                                "(the hanging state is its plant's)")
         components.append(ComponentSpec(name, component, fmu, _table(source, f"{prefix}.build", spec.get("build", {})),
                                     version, fmi_type, _table(source, f"{prefix}.start", spec.get("start", {})),
-                                    observe, multiple))
+                                    observe, multiple, start_at))
     return components
 
 

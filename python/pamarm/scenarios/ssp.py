@@ -18,6 +18,7 @@ from ..cosim.master import Master
 from ..errors import InputError
 from ..units import conversion, quantity
 from .block_fmus import NO_FMU_FORM, block_fmu
+from .plant import start_values
 from .spec import Scenario
 
 SSP_PARAMETER_SET = "start"
@@ -120,8 +121,7 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path, warn=_warn_on_stde
     root = ET.Element(f"{{{ns['ssd']}}}SystemStructureDescription", {"version": "1.0", "name": scenario.name})
     system_element = ET.SubElement(root, f"{{{ns['ssd']}}}System", {"name": scenario.name})
     elements = ET.SubElement(system_element, f"{{{ns['ssd']}}}Elements")
-    bound = {c.name: dict(c.start) for c in scenario.components} | {name: {} for name in paths
-                                                                     if name not in fmu_paths}
+    bound = start_values(scenario) | {name: {} for name in paths if name not in fmu_paths}
     for link in scenario.connections:
         unit, _, variable = link.source.partition(".")
         if unit in constants:

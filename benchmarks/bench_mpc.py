@@ -3,14 +3,16 @@
 
 Prints the tip tracking error after the first lap (from 4 s: RMS, max, mean; at the MPC's
 20 ms samples, from the block's report, and at every 10 ms output row against the circle),
-the error in the second after the payload step and in the last lap, how closely the
-chambers follow the MPC's pressure model over a sample, the MPC's solve time
-per sample (median, 99th percentile, max over every sample of the run; wall clock, and
-the thread's CPU time, which the other processes of a loaded machine do not inflate) and
-the machine's load. With --compare it also runs the quasi-static prediction model,
-qpOASES in place of the box QP and one prediction stage per sample, with --horizons other horizons and numbers of set-point
-moves (the choices the defaults were measured against). Goals (issue 15): RMS < 2 mm,
-median < 10 ms, 99th percentile < 20 ms. Prints figures; no limits.
+the error in the second after the payload step and in the last lap, the start (the
+chambers' gauge pressures at 0 s; the error in the first second: RMS, at 0.25, 0.5 and 1 s,
+and from when it stays under 1 mm), how closely the chambers follow the MPC's pressure
+model over a sample, the MPC's solve time per sample (median, 99th percentile, max over
+every sample of the run; wall clock, and the thread's CPU time, which the other processes
+of a loaded machine do not inflate) and the machine's load. With --compare it also runs the
+quasi-static prediction model, qpOASES in place of the box QP and one prediction stage per
+sample, with --horizons other horizons and numbers of set-point moves (the choices the
+defaults were measured against). Goals (issue 15): RMS < 2 mm, median < 10 ms, 99th
+percentile < 20 ms. Prints figures; no limits.
 Run: .venv/bin/python benchmarks/bench_mpc.py [--compare] [--horizons]
 """
 
@@ -59,8 +61,24 @@ def run(overrides: dict) -> dict:
     settings, _, _, _ = mpc_parameters(scenario, block.name, block.options)
     return {"report": report, "after_first_lap": window(report["tracking"]["from_s"], t[-1] + 1),
             "after_step": window(step, step + 1.0), "last_lap": window(t[-1] - 4.0, t[-1] + 1),
+            "start": start_transient(frame, t, error, step),
             "pressure_model": pressure_model_error(frame, block.name, settings),
             "wall": runs[0][1].stats["wall_time"]}
+
+
+def start_transient(frame, t, error, until) -> dict:
+    """The start: the chambers' gauge pressures in the first row (Pa: min, max), the tip's
+    error over the first second (RMS; at 0.25, 0.5 and 1 s) and the time from which it stays
+    under 1 mm up to `until` (the payload step; None if it never does)."""
+    chambers = [c for c in frame.columns if c.startswith("chamber") and c.endswith(".p_gauge")]
+    first = frame[chambers].to_numpy()[0]
+    before = t < until - 1e-9
+    over = np.flatnonzero(error[before] >= 1e-3)
+    settled = (float(t[0]) if not len(over) else
+               None if over[-1] == np.count_nonzero(before) - 1 else float(t[over[-1] + 1]))
+    at = {when: float(np.interp(when, t, error)) for when in (0.25, 0.5, 1.0)}
+    return {"pressures": (float(first.min()), float(first.max())),
+            "rms": rms(error[t < 1.0 - 1e-9]), "at": at, "under_1mm_from": settled}
 
 
 def pressure_model_error(frame, name, settings):
@@ -96,6 +114,12 @@ def show(label: str, figures: dict) -> None:
           f"(wall clock); CPU time median {timing['cpu_median_s'] * 1e3:.2f} ms, 99th percentile "
           f"{timing['cpu_p99_s'] * 1e3:.2f} ms; its QP alone (CPU) median "
           f"{timing['qp_cpu_median_s'] * 1e3:.3f} ms, 99th percentile {timing['qp_cpu_p99_s'] * 1e3:.3f} ms")
+    start = figures["start"]
+    settled = "never" if start["under_1mm_from"] is None else f"from {start['under_1mm_from']:.2f} s"
+    print(f"  start: chambers at {start['pressures'][0] / 1e3:.1f}-{start['pressures'][1] / 1e3:.1f} kPa "
+          f"gauge at 0 s; tip error over the first second RMS {start['rms'] * 1e3:.2f} mm, at 0.25 / "
+          f"0.5 / 1 s {' / '.join(f'{e * 1e3:.2f}' for e in start['at'].values())} mm; under 1 mm "
+          f"{settled}")
     model_rms, model_max = figures["pressure_model"]
     print(f"  payload estimate {report['payload_estimate_kg'] * 1e3:.1f} g (true 100 g); chambers "
           f"against the MPC's pressure model over one sample: RMS {model_rms / 1e3:.3f} kPa, "
@@ -113,7 +137,7 @@ def main():
     if arguments.compare:
         try:
             show("mpc_track, quasi-static model", run({"blocks.mpc.model": "quasi_static"}))
-        except PamarmError as error:   # singular at the hanging start on the seed's physics
+        except PamarmError as error:   # singular at q = 0 with vented chambers (seed physics)
             print(f"mpc_track, quasi-static model: {error}")
         show("mpc_track, qpOASES", run({"blocks.mpc.qp_solver": "qpoases"}))
         show("mpc_track, one prediction stage per sample", run({"blocks.mpc.substeps": 1}))

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+import pandas as pd
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Model, FMU2Slave
@@ -33,6 +34,7 @@ from pamarm.scenarios.blocks import pressure_pid_block, tip_cascade_block
 from pamarm.scenarios.runner import fmu_paths, run_scenario
 from pamarm.scenarios.spec import load_scenario
 from pamarm.scenarios.ssp import SSP_PARAMETER_SET, export_ssp
+from pamarm.units import P_ATM
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -398,21 +400,10 @@ def test_importers_run_the_pressure_pids_as_pamarm_runs_jacobi(playback, importe
     assert max(errors.values()) <= 1e-9, errors
 
 
-def test_an_arms_hanging_start_is_exported_and_ecos_starts_there(tmp_path):
-    """section_setpoint_playback with its arm's start_at = "hanging": the SSP binds every
-    chamber's `pressure` to the floor (187.8 kPa gauge) and the arm's q[k] to the hanging
-    pose, and ecos runs it as `pamarm run` Jacobi does, still at rest while the table holds
-    the floor. (libcosim ignores these bindings: its SSP loader sets parameters and inputs
-    only, and these are states; docs/cosim.md.)"""
+def _bindings(archive) -> dict:
+    """{component: {variable: value}} of the real parameter bindings in an SSP's SSD."""
     import xml.etree.ElementTree as ET
 
-    from pamarm.scenarios.plant import start_values
-
-    scenario = load_scenario(SCENARIOS / "section_setpoint_playback.toml").override(
-        {"components.arm.start_at": "hanging", "master.stop_time": 0.05, "master.algorithm": "jacobi",
-         "master.output_interval": "1ms"})
-    starts = start_values(scenario)
-    archive = export_ssp(scenario, fmu_paths(scenario), tmp_path / "hanging.ssp", warn=lambda m: None)
     with zipfile.ZipFile(archive) as opened:
         root = ET.fromstring(opened.read("SystemStructure.ssd"))
     bound = {}
@@ -420,6 +411,23 @@ def test_an_arms_hanging_start_is_exported_and_ecos_starts_there(tmp_path):
         for parameter in component.iter("{http://ssp-standard.org/SSP1/SystemStructureParameterValues}Parameter"):
             value = next(iter(parameter)).get("value")
             bound.setdefault(component.get("name"), {})[parameter.get("name")] = float(value)
+    return bound
+
+
+def test_an_arms_hanging_start_is_exported_and_ecos_starts_there(tmp_path):
+    """section_setpoint_playback with its arm's start_at = "hanging": the SSP binds every
+    chamber's `pressure` to the floor (187.8 kPa gauge) and the arm's q[k] to the hanging
+    pose, and ecos runs it as `pamarm run` Jacobi does, still at rest while the table holds
+    the floor. (libcosim ignores these bindings: its SSP loader sets parameters and inputs
+    only, and these are states; docs/cosim.md.)"""
+    from pamarm.scenarios.plant import start_values
+
+    scenario = load_scenario(SCENARIOS / "section_setpoint_playback.toml").override(
+        {"components.arm.start_at": "hanging", "master.stop_time": 0.05, "master.algorithm": "jacobi",
+         "master.output_interval": "1ms"})
+    starts = start_values(scenario)
+    archive = export_ssp(scenario, fmu_paths(scenario), tmp_path / "hanging.ssp", warn=lambda m: None)
+    bound = _bindings(archive)
     for k in (1, 2, 3):
         assert bound[f"chamber{k}"]["pressure"] == pytest.approx(101325.0 + 187.8e3, abs=1e-6)
         assert bound["arm"][f"q[{k}]"] == pytest.approx(starts["arm"][f"q[{k}]"], rel=1e-12)
@@ -450,6 +458,19 @@ def test_reach_target_exports_its_playback_and_pressure_loop(reach):
             fmu.write_bytes(archive.read(f"resources/{block}.fmu"))
             assert validate_fmu(str(fmu)) == [], block
     assert (reach / "reach_target_optimal.csv").is_file()
+
+
+@pytest.mark.slow
+def test_reach_target_exports_the_plans_start(reach):
+    """`pamarm ssp` binds the arm's q[k] and the chambers' pressures where the plan starts
+    (the hanging arm), as `pamarm run` starts them (optimal.start_at_plan), not at q = 0."""
+    plan = pd.read_csv(reach / "reach_target_optimal.csv", comment="#")
+    bound = _bindings(reach / "reach_target.ssp")
+    for k in range(1, 10):
+        assert bound["arm"][f"q[{k}]"] == pytest.approx(plan[f"q[{k}]"][0], rel=1e-8, abs=1e-15)
+        assert bound[f"chamber{k}"]["pressure"] == pytest.approx(
+            P_ATM + plan[f"pam[{k}].p_gauge"][0], rel=0, abs=1e-3)
+    assert max(abs(bound["arm"][f"q[{k}]"]) for k in range(1, 10)) > 1e-5      # not q = 0
 
 
 REACH_SIGNALS = ["chamber1.p", "valve1.spool_position", "arm.q[1]", "arm.tip_position[1]"]

@@ -72,7 +72,8 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path, warn=_warn_on_stde
     declared units or, where it declares none, in those of the FMU ports it is connected to.
     A block without an FMU form (block_fmus.NO_FMU_FORM) or with an unresolvable unit raises
     InputError naming it, before anything is built. A playback or plan of "@optimal" is
-    solved first (optimal.play_optimal), its plan written beside the archive. The
+    solved first (optimal.play_optimal), its plan written beside the archive and its start
+    bound as the arm's and chambers' start values, as `pamarm run` starts there. The
     connections are checked as `pamarm run` checks them (names, units: one-line errors), and
     each must start at an output of its FMU (SSP connects outputs only). Every component's
     bindings form a parameter set named SSP_PARAMETER_SET, so ecos applies them all with
@@ -121,7 +122,7 @@ def export_ssp(scenario: Scenario, fmu_paths: dict, out_path, warn=_warn_on_stde
     root = ET.Element(f"{{{ns['ssd']}}}SystemStructureDescription", {"version": "1.0", "name": scenario.name})
     system_element = ET.SubElement(root, f"{{{ns['ssd']}}}System", {"name": scenario.name})
     elements = ET.SubElement(system_element, f"{{{ns['ssd']}}}Elements")
-    bound = start_values(scenario) | {name: {} for name in paths if name not in fmu_paths}
+    bound = start_values(coupled) | {name: {} for name in paths if name not in fmu_paths}
     for link in scenario.connections:
         unit, _, variable = link.source.partition(".")
         if unit in constants:

@@ -113,7 +113,9 @@ def show(label: str, figures: dict) -> None:
           f"99th percentile {timing['p99_s'] * 1e3:.2f} ms, max {timing['max_s'] * 1e3:.1f} ms "
           f"(wall clock); CPU time median {timing['cpu_median_s'] * 1e3:.2f} ms, 99th percentile "
           f"{timing['cpu_p99_s'] * 1e3:.2f} ms; its QP alone (CPU) median "
-          f"{timing['qp_cpu_median_s'] * 1e3:.3f} ms, 99th percentile {timing['qp_cpu_p99_s'] * 1e3:.3f} ms")
+          f"{timing['qp_cpu_median_s'] * 1e3:.3f} ms, 99th percentile {timing['qp_cpu_p99_s'] * 1e3:.3f} ms"
+          + (f", {timing['qp_iterations_median']:g} iterations in the median (max "
+             f"{timing['qp_iterations_max']})" if "qp_iterations_median" in timing else ""))
     start = figures["start"]
     settled = "never" if start["under_1mm_from"] is None else f"from {start['under_1mm_from']:.2f} s"
     print(f"  start: chambers at {start['pressures'][0] / 1e3:.1f}-{start['pressures'][1] / 1e3:.1f} kPa "

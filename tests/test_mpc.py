@@ -220,6 +220,10 @@ def test_restored_state_repeats_a_sample(plant, pose):
     again = mpc.solve(0.02, x)
     assert np.array_equal(first, again) and np.any(first != mpc.solve(0.04, x))
     assert len(mpc.times) == 3 and len(mpc.solve_times) == 3
+    assert len(mpc.qp_iterations) == len(mpc.qp_times) and min(mpc.qp_iterations) >= 1
+    timing = mpc.report()["solve_time"]
+    assert timing["qp_iterations_median"] == np.median(mpc.qp_iterations)
+    assert timing["qp_iterations_max"] == max(mpc.qp_iterations)
 
 
 def test_circle_target_runs_round_its_circle_once_per_period():

@@ -269,6 +269,7 @@ class RtiMpc:
         self.previous_velocity = None
         self.solve_times, self.cpu_times, self.errors, self.times = [], [], [], []
         self.qp_times = []      # CPU time (s) of each QP solve
+        self.qp_iterations = []  # active-set iterations of each box-QP solve
 
     @cached_property
     def _conic(self):
@@ -280,7 +281,9 @@ class RtiMpc:
     def _qp(self, H, g, lower, upper):
         started = clock.thread_time()
         if self.settings.qp_solver == "box":
-            x = solve_box_qp(H, g, lower, upper).x
+            solution = solve_box_qp(H, g, lower, upper)
+            self.qp_iterations.append(solution.iterations)
+            x = solution.x
         else:
             x = np.asarray(self._conic(h=H, g=g, lbx=lower, ubx=upper)["x"]).ravel()
         self.qp_times.append(clock.thread_time() - started)
@@ -418,6 +421,7 @@ class RtiMpc:
         for record in (self.times, self.errors, self.solve_times, self.cpu_times):
             del record[samples:]
         del self.qp_times[solves:]
+        del self.qp_iterations[solves:]
         if solution is None:
             self.u = self.q = self.applied = None
         else:
@@ -427,8 +431,8 @@ class RtiMpc:
         """Tracking error at the samples from `tracking_from` (s) on: RMS, max and mean (m);
         solve times of every sample (s): wall-clock median, 99th percentile, max, and the
         thread's CPU time (median, 99th percentile: what the solve costs without the other
-        processes of a loaded machine), and of the QP solves alone; the final payload
-        estimate (kg)."""
+        processes of a loaded machine), and of the QP solves alone (with the box QP, its
+        iterations: median, max); the final payload estimate (kg)."""
         times, errors = np.array(self.times), np.array(self.errors)
         counted = errors[times >= tracking_from - 1e-12]
         solve = np.array(self.solve_times)
@@ -444,6 +448,9 @@ class RtiMpc:
                           cpu_p99_s=float(np.percentile(cpu, 99)),
                           qp_cpu_median_s=float(np.median(self.qp_times)),
                           qp_cpu_p99_s=float(np.percentile(self.qp_times, 99)))
+        if self.qp_iterations:
+            timing.update(qp_iterations_median=float(np.median(self.qp_iterations)),
+                          qp_iterations_max=int(max(self.qp_iterations)))
         return {"tracking": tracking, "solve_time": timing, "payload_estimate_kg": float(self.payload),
                 "model": self.settings.model, "horizon": self.settings.horizon,
                 "qp_solver": self.settings.qp_solver}

@@ -19,6 +19,8 @@ Variants of the bare section:
   theta^2 / (2 L_j) per PAM, no fitted number;
 * no dead band: the arm PAM without its 186.8 kPa Ch. 3 dead band (the preset before issue
   16 item 4) in both arms;
+* calibration load: the bare section calibrated at 450 g or 1.1 kg instead of 500 g (the
+  loads Ch. 5 tested bound its capacity between them);
 * post-buckling slope: the folded tubes' force rising faster than the elastica's (20 and
   60 N/m instead of F_cr / (2 L0));
 * ramp ceiling: both arms ramped to 414, 345 or 276 kPa instead of 621 kPa in Ch. 5 (recalibrated)
@@ -41,7 +43,7 @@ Run: .venv/bin/python benchmarks/bench_bare_sections.py   (prints figures; no as
 
 import os
 import time
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -66,6 +68,24 @@ the Ch. 3 statements, docs/arm_statics.md)."""
 STRONGER_TUBES = (150.0, 600.0)
 """pam_confinement values far above the Ch. 5 calibration (14), run to show how strong the
 bare tubes would have to be for the Ch. 6 ratios; a diagnosis, not a fit."""
+
+CAPACITIES = (0.45, 1.1)
+"""kg: bare capacities at 30 deg that Ch. 5's loads allow beside the stated 500 g. Ch. 5
+tested 0, 50, 110, 170, 250, 310, 390, 450, 1134 and 2268 g (its figure captions): 500 g
+(Ch. 7) is no tested load, and 1134 g did not reach 30 deg without ossicles (Sec. 5.5)."""
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One row: the bare section's options (SubsegmentArm), a fixed pam_confinement (None:
+    calibrated on Ch. 5 at `capacity`), the ramps' pressure ceiling."""
+
+    name: str
+    options: dict = field(default_factory=dict)
+    confinement: float | None = None
+    ceiling: float = P_MAX_GAUGE
+    capacity: float = 0.5
+
 
 POST_SLOPES = (20.0, 60.0)
 """N/m: post-buckling slopes of the folded tubes above the elastica's F_cr / (2 L0), as a
@@ -191,13 +211,14 @@ def tip_points(model, payload, n_steps=8, ceiling=P_MAX_GAUGE):
     return planar_projection(np.array(points), model.arm.gravity), failures
 
 
-def calibrated(options, ceiling=P_MAX_GAUGE):
-    """pam_confinement at which the variant's bare section reaches 30 deg with 500 g."""
+def calibrated(options, ceiling=P_MAX_GAUGE, capacity=0.5):
+    """pam_confinement at which the variant's bare section reaches 30 deg with `capacity` (kg;
+    the seed's 500 g)."""
     bare = with_ossicles(default_arm(1), False)
 
     def excess(log_c):
         model = SubsegmentArm(with_confinement(bare, float(np.exp(log_c))), **options)
-        return largest_angle(model, 0.5, ceiling) - np.radians(30.0)
+        return largest_angle(model, capacity, ceiling) - np.radians(30.0)
 
     low, high = np.log(WEAKEST_CONFINEMENT), np.log(STRONGEST_CONFINEMENT)
     if excess(low) > 0.0 or excess(high) < 0.0:
@@ -252,24 +273,27 @@ def main():
     print("ossicle arm areas (cm^2): " + ", ".join(
         f"{load * 1e3:g} g {bounded_region(braced_points[load]).area * 1e4:.0f}"
         for load in LOADS))
-    variants = [("baseline", {}), ("bending limit", {"bending_limit": True}),
-                ("tube bending", {"tube_bending": True}),
-                ("2 sub-segments + tube bending", {"segments": 2, "tube_bending": True}),
-                ("3 sub-segments + tube bending", {"segments": 3, "tube_bending": True}),
-                ("no dead band (P_DB = 0, both arms)", {"pam_deadband": NO_DEADBAND})]
-    rows = [(name, options, None, P_MAX_GAUGE) for name, options in variants]
-    rows += [(f"post-buckling slope {slope:g} N/m (the elastica's: 4.6 N/m at c = 14)",
-              {"post_slope": slope}, None, P_MAX_GAUGE) for slope in POST_SLOPES]
-    rows += [(f"ramps to {ceiling / 1e3:g} kPa in Ch. 5 and Ch. 6 (the seed gives no ceiling)",
-              {}, None, ceiling) for ceiling in CEILINGS]
-    rows += [(f"baseline at c = {c:g} (not Ch. 5: what Ch. 6 would take)", {}, c, P_MAX_GAUGE)
-             for c in STRONGER_TUBES]
-    rows += [(f"bending limit at c = {STRONGER_TUBES[-1]:g} (not Ch. 5)", {"bending_limit": True},
-              STRONGER_TUBES[-1], P_MAX_GAUGE)]
+    variants = [Variant("baseline"), Variant("bending limit", {"bending_limit": True}),
+                Variant("tube bending", {"tube_bending": True}),
+                Variant("2 sub-segments + tube bending", {"segments": 2, "tube_bending": True}),
+                Variant("3 sub-segments + tube bending", {"segments": 3, "tube_bending": True}),
+                Variant("no dead band (P_DB = 0, both arms)", {"pam_deadband": NO_DEADBAND})]
+    variants += [Variant(f"calibrated at {load * 1e3:g} g (Ch. 5 tested 450 g and 1134 g)",
+                         capacity=load) for load in CAPACITIES]
+    variants += [Variant(f"post-buckling slope {slope:g} N/m (the elastica's: 4.6 N/m at c = 14)",
+                         {"post_slope": slope}) for slope in POST_SLOPES]
+    variants += [Variant(f"ramps to {ceiling / 1e3:g} kPa in Ch. 5 and Ch. 6 (the seed gives no "
+                         "ceiling)", ceiling=ceiling) for ceiling in CEILINGS]
+    variants += [Variant(f"baseline at c = {c:g} (not Ch. 5: what Ch. 6 would take)",
+                         confinement=c) for c in STRONGER_TUBES]
+    variants += [Variant(f"bending limit at c = {STRONGER_TUBES[-1]:g} (not Ch. 5)",
+                         {"bending_limit": True}, confinement=STRONGER_TUBES[-1])]
     print(f"variant | bare 500 g at the default c = {DEFAULT_CONFINEMENT:g} (deg) | c (Ch. 5) | bare 0 / 500 / 1134 g (deg) | bare area 0 / 250 g (cm^2) | "
           "ratio unloaded (sweep mean) | ratio 0 g, 250 g (s = 0.091) | unconverged")
-    for name, options, confinement, ceiling in rows:
-        confinement = calibrated(options, ceiling) if confinement is None else confinement
+    for variant in variants:
+        name, options, ceiling = variant.name, variant.options, variant.ceiling
+        confinement = calibrated(options, ceiling, variant.capacity) \
+            if variant.confinement is None else variant.confinement
         if np.isnan(confinement):
             ends = [np.degrees(largest_angle(SubsegmentArm(with_confinement(
                 with_ossicles(default_arm(1), False), c), **options), 0.5, ceiling))

@@ -141,6 +141,9 @@ def spread(plant, formulation, duration, count, only=None):
                      f" (at {row['open_at']:.2f} s), mpc {row['mpc_ms']:.1f} ms"
                      if "mpc_ms" in row else ""), flush=True)
     solved = [r for r in rows if "rest" in r]
+    if not solved:
+        print(f"{formulation}, {duration} s: converged 0/{len(rows)}")
+        return
 
     def stat(key, scale=1.0):
         values = scale * np.array([r[key] for r in solved])

@@ -73,6 +73,17 @@ def test_the_plan_ends_at_rest_on_the_inverse_statics(plant, far_side):
     assert np.allclose(final[layout.q], far_side.statics.q, atol=1e-12)
 
 
+def test_the_plan_starts_at_its_start_state(plant, far_side):
+    """The first state is the hanging arm at rest it starts from (q, qd = 0, p), not a
+    one-sided difference of the node poses."""
+    start = plant.hanging_state()
+    layout = plant.setpoint_layout
+    first = far_side.states[0]
+    assert np.array_equal(first[layout.qd], np.zeros(plant.n))
+    assert np.allclose(first[layout.q], start[:plant.n], rtol=0.0, atol=1e-12)
+    assert np.allclose(first[layout.p], start[plant.layout.p], rtol=0.0, atol=1e-6)
+
+
 def test_the_chamber_ramp_is_the_minimum_jerk_path():
     """The quintic against the discretized variational problem: minimize the sum of squared
     third differences on a fine grid with the ends fixed and at rest (the rate and the

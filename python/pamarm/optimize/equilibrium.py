@@ -99,7 +99,7 @@ class EquilibriumReach:
         commands, pressures = loop_setpoints(ramp, decay, plant.pressure_limit)
         poses = self._equilibria(x0[layout.q], pressures, statics)
         rates = np.gradient(poses, times, axis=0)
-        rates[-1] = 0.0
+        rates[0], rates[-1] = x0[layout.qd], 0.0       # the plan starts at x0 and ends at rest
         states = np.hstack([poses, rates, pressures])
         tip = np.asarray(plant.model.tip_position.map(N + 1)(poses.T)).T
         return OptimalTrajectory(

@@ -53,6 +53,19 @@ def test_every_node_is_a_static_equilibrium_and_the_end_is_the_target(plant, far
     assert np.allclose(tips, far_side.tip, atol=1e-12)
 
 
+def test_the_secant_start_stays_on_the_branch_that_continuation_follows(plant, far_side):
+    """Each node's equilibrium equals Newton's from the previous node (plain continuation in
+    pressure): the secant start only saves Newton steps, it does not change the branch."""
+    balance = static_balance(plant.model)
+    layout = plant.setpoint_layout
+    gauge = far_side.states[:, layout.p] - P_ATM
+    pose = far_side.states[0, layout.q]
+    for k in range(1, len(gauge)):
+        pose, converged, _, _ = balance.solve(gauge[k], plant.payload, pose)
+        assert converged
+        assert np.allclose(pose, far_side.states[k, layout.q], rtol=0.0, atol=1e-9), k
+
+
 def test_the_set_points_take_the_exact_loop_through_the_node_pressures(plant, far_side):
     """Round trip: the held set points integrated through dp/dt = (u - p) / tau (CVODES,
     independent of the closed-form inversion) reproduce the plan's node pressures."""

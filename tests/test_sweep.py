@@ -5,6 +5,7 @@ import os
 import signal
 import threading
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -40,6 +41,31 @@ def write_sweep(tmp_path, name="study", num=4, extra=""):
 
 def comparable(frame):
     return frame.drop(columns=["error"]).sort_values("point").reset_index(drop=True)
+
+
+COSIM_SWEEP = """
+[sweep]
+name = "{name}"
+task = "cosim"
+output = "{output}"
+[base]
+scenario = "{scenario}"
+stop_time = "{stop_time}"
+[[grid]]
+name = "set.components.{component}.build.pressure"
+values = {values}
+"""
+VALVE_STEP = Path(__file__).parent.parent / "scenarios" / "valve_step.toml"
+
+
+def write_cosim_sweep(path, scenario=VALVE_STEP, output=None, stop_time="0.3s",
+                      component="supply", values='["308.325kPa", "653.325kPa"]'):
+    """A cosim sweep over a component's pressure in `scenario` (valve_step's by default)."""
+    output = path.with_suffix(".parquet") if output is None else output
+    path.write_text(COSIM_SWEEP.format(name=path.stem, output=output, scenario=scenario,
+                                       stop_time=stop_time, component=component,
+                                       values=values))
+    return path
 
 
 def test_local_cluster_equals_serial_point_by_point(tmp_path):
@@ -161,8 +187,6 @@ def test_random_draws_are_reproducible():
 
 
 def test_shipped_seed_studies_parse_and_a_plot_is_written(tmp_path, capsys):
-    from pathlib import Path
-
     files = sorted(Path(__file__).parent.parent.glob("scenarios/sweeps/*.toml"))
     assert len(files) >= 3
     for path in files:
@@ -183,22 +207,7 @@ file = "plotted.png"
 
 
 def test_cosim_batch_ships_fmus_and_equals_serial(tmp_path):
-    from pathlib import Path
-
-    scenario = Path(__file__).parent.parent / "scenarios" / "valve_step.toml"
-    path = tmp_path / "batch.toml"
-    path.write_text(f"""
-[sweep]
-name = "batch"
-task = "cosim"
-output = "{tmp_path / 'batch.parquet'}"
-[base]
-scenario = "{scenario}"
-stop_time = "0.3s"
-[[grid]]
-name = "set.components.supply.build.pressure"
-values = ["308.325kPa", "653.325kPa"]
-""")
+    path = write_cosim_sweep(tmp_path / "batch.toml")
     spec = load_sweep(path)
     serial = run_serial(spec)
     distributed = run_sweep(spec, n_workers=2, reuse=False, progress=False)
@@ -213,44 +222,16 @@ values = ["308.325kPa", "653.325kPa"]
 
 
 def test_cosim_sweep_rejects_an_unknown_scenario_key(tmp_path, capsys):
-    from pathlib import Path
-
-    scenario = Path(__file__).parent.parent / "scenarios" / "valve_step.toml"
-    path = tmp_path / "badkey.toml"
-    path.write_text(f"""
-[sweep]
-name = "badkey"
-task = "cosim"
-output = "{tmp_path / 'badkey.parquet'}"
-[base]
-scenario = "{scenario}"
-[[grid]]
-name = "set.components.nosuch.build.pressure"
-values = ["300kPa"]
-""")
+    path = write_cosim_sweep(tmp_path / "badkey.toml", component="nosuch", values='["300kPa"]')
     assert main(["sweep", str(path), "--serial", "--json"]) == 2
     message = capsys.readouterr().err
     assert "sweep.'components.nosuch.build.pressure'" in message and "\n" not in message.strip()
 
 
 def test_rerun_after_the_scenario_file_changed_recomputes(tmp_path, capsys):
-    from pathlib import Path
-
     scenario = tmp_path / "valve_step.toml"
-    scenario.write_text((Path(__file__).parent.parent / "scenarios" / "valve_step.toml").read_text())
-    path = tmp_path / "stale.toml"
-    path.write_text(f"""
-[sweep]
-name = "stale"
-task = "cosim"
-output = "{tmp_path / 'stale.parquet'}"
-[base]
-scenario = "{scenario}"
-stop_time = "0.3s"
-[[grid]]
-name = "set.components.supply.build.pressure"
-values = ["308.325kPa", "653.325kPa"]
-""")
+    scenario.write_text(VALVE_STEP.read_text())
+    path = write_cosim_sweep(tmp_path / "stale.toml", scenario=scenario)
 
     def sweep():
         assert main(["sweep", str(path), "--serial"]) == 0
@@ -282,27 +263,14 @@ def test_rerun_with_another_package_version_recomputes(tmp_path, monkeypatch):
 def test_sweep_through_a_scheduler_whose_worker_runs_in_another_folder(tmp_path, monkeypatch):
     """The sweep file names its scenario relative to the client's folder; the worker runs
     in an empty folder and still finds everything (absolute paths, shipped FMUs)."""
-    from pathlib import Path
-
     from dask.distributed import Client, LocalCluster
 
     client_folder, worker_folder = tmp_path / "client", tmp_path / "worker"
     (client_folder / "scenarios").mkdir(parents=True)
     worker_folder.mkdir()
-    scenario = Path(__file__).parent.parent / "scenarios" / "valve_step.toml"
-    (client_folder / "scenarios" / "valve_step.toml").write_text(scenario.read_text())
-    (client_folder / "batch.toml").write_text("""
-[sweep]
-name = "elsewhere"
-task = "cosim"
-output = "results/elsewhere.parquet"
-[base]
-scenario = "scenarios/valve_step.toml"
-stop_time = "0.2s"
-[[grid]]
-name = "set.components.supply.build.pressure"
-values = ["308.325kPa", "653.325kPa"]
-""")
+    (client_folder / "scenarios" / "valve_step.toml").write_text(VALVE_STEP.read_text())
+    write_cosim_sweep(client_folder / "batch.toml", scenario="scenarios/valve_step.toml",
+                      output="results/elsewhere.parquet", stop_time="0.2s")
     monkeypatch.chdir(client_folder)
     spec = load_sweep("batch.toml")
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,

@@ -109,17 +109,29 @@ class EquilibriumReach:
             air_mass=float("nan"), statics=statics)
 
     def _equilibria(self, q0, pressures, statics):
-        """The equilibrium (N + 1, n) at each node's absolute pressures, Newton from the
-        previous node's; the last node ends on the inverse statics' when its pressures are
-        the statics' (the ramp's end, not clipped)."""
+        """The equilibrium (N + 1, n) at each node's absolute pressures; the last nodes end
+        on the inverse statics' when their pressures are the statics' (the ramp's end, not
+        clipped). Newton starts from the secant through the previous two nodes, scaled by the
+        pressure step (the ramp's chambers move together: about two Newton steps a node
+        instead of three), and again from the previous node where that fails."""
         gauge = pressures - P_ATM
         poses = [np.asarray(q0, dtype=float)]
         for k, P in enumerate(gauge[1:], 1):
-            if np.allclose(P, statics.pressures, rtol=0.0, atol=1e-6):
+            if np.max(np.abs(P - statics.pressures)) <= 1e-6:
                 poses.append(statics.q)
                 continue
-            q, converged, _, residual = self.balance.solve(P, self.plant.payload, poses[-1])
-            if not converged:
+            guesses = [poses[-1]]
+            if k >= 2:
+                previous = gauge[k - 1] - gauge[k - 2]
+                scale = np.dot(previous, previous)
+                if scale > 0.0:
+                    ratio = np.dot(P - gauge[k - 1], previous) / scale
+                    guesses.insert(0, poses[-1] + ratio * (poses[-1] - poses[-2]))
+            for guess in guesses:
+                q, converged, _, residual = self.balance.solve(P, self.plant.payload, guess)
+                if converged:
+                    break
+            else:
                 raise NoSolutionError(
                     f"equilibrium reach: no static equilibrium at node {k} of {len(gauge) - 1} "
                     f"(gauge pressures {np.round(P / 1e3, 1).tolist()} kPa; residual "

@@ -20,7 +20,8 @@ reach separates into three exact solves:
   interval before the end; the set points are the loop inverted exactly from node to node,
   clipped to the plant's range (0..621 kPa gauge, or the supply's pressure if lower), and
   the node pressures are what the clipped set points give;
-- the arm: the equilibrium at each node's pressures (Newton from the previous node).
+- the arm: the equilibrium at each node's pressures (Newton from the secant through the
+  previous two nodes; continuation from the previous node reaches the same ones).
 
 The plan has no inertia. Played open loop, the arm's lightly damped swinging modes (1.3-1.6
 Hz, damping ratio about 0.07) ring around it; the NMPC (pamarm.controllers.mpc) tracking the

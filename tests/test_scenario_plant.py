@@ -137,3 +137,28 @@ def test_start_at_hanging_carries_the_scenarios_payload_and_is_only_an_arms_key(
                        ("components.supply.start_at", "hanging")):
         with pytest.raises(ScenarioError, match=rf"{key}='{value}'"):
             shipped.override({key: value})
+
+
+def test_start_at_hanging_carries_a_source_blocks_payload_at_the_start_time():
+    """mpc_track's payload is a step block (0 kg until 6 s): the hanging start carries its
+    start value, and the value at a start time after the step (converted from grams when the
+    block is in g); a payload fed by a block that computes it, or in a unit that is no mass,
+    is refused, naming the key."""
+    from pamarm.scenarios.plant import start_payload, start_values
+    from pamarm.scenarios.spec import ScenarioError
+
+    scenario = load_scenario(SCENARIOS / "mpc_track.toml")
+    plant = scenario_plant(scenario)
+    assert start_payload(scenario, "arm") == 0.0
+    in_grams = scenario.override({"blocks.load.unit": "g", "blocks.load.final": 100.0,
+                                  "blocks.load.time": "0s"})
+    assert start_payload(in_grams, "arm") == pytest.approx(0.1, rel=1e-12)
+    expected = plant.hanging_state(0.1)[plant.layout.q]
+    starts = start_values(in_grams)
+    assert np.allclose([starts["arm"][f"q[{k}]"] for k in range(1, 10)], expected, rtol=0.0, atol=1e-12)
+    assert not np.allclose(expected, plant.hanging_state(0.0)[plant.layout.q], rtol=0.0, atol=1e-6)
+    computed = scenario.override({"blocks.load": {"type": "sum", "inputs": 1, "unit": "kg"}})
+    with pytest.raises(ScenarioError, match=r"components.arm.start_at='hanging'.*fed by load.y"):
+        start_values(computed)
+    with pytest.raises(ScenarioError, match=r"blocks.load.unit='m': expected a mass unit"):
+        start_values(scenario.override({"blocks.load.unit": "m"}))

@@ -113,9 +113,8 @@ def arm_starts(scenario: Scenario, arm, q, pressures) -> dict:
 def hanging_starts(scenario: Scenario) -> dict:
     """The start values (as arm_starts) of every arm component with start_at = "hanging": the
     hanging equilibrium at rest of its plant (ActuatedArm.hanging_state: every chamber at
-    its PAM's pressure_floor, the top of the dead band, valves closed) carrying the
-    [payload] mass if [payload] targets the arm's payload_mass, none otherwise (a payload
-    fed by a block, as mpc_track's step, counts as none at the start). {} without one."""
+    its PAM's pressure_floor, the top of the dead band, valves closed) carrying its
+    payload at the start (start_payload). {} without one."""
     starts = {}
     for arm in scenario.components:
         if arm.start_at != START_HANGING:
@@ -124,12 +123,54 @@ def hanging_starts(scenario: Scenario) -> dict:
         supplies = _registry_units(scenario, (SUPPLY_COMPONENT,))
         plant = _actuated_arm(arm_build(scenario, arm.name, field),
                               supply_pressure(scenario) if len(supplies) == 1 else None)
-        payload = scenario.payload
-        mass = payload["mass"] if payload and payload["target"] == f"{arm.name}.payload_mass" else 0.0
-        state = plant.hanging_state(mass)
+        state = plant.hanging_state(start_payload(scenario, arm.name))
         for unit, values in arm_starts(scenario, arm, state[plant.layout.q], state[plant.layout.p]).items():
             starts.setdefault(unit, {}).update(values)
     return starts
+
+
+SOURCE_BLOCKS = ("constant", "step", "ramp", "table", "csv", "playback")
+"""Block types whose output depends on time only: known before the co-simulation runs."""
+
+
+def start_payload(scenario: Scenario, arm: str) -> float:
+    """The payload (kg) on the arm component `arm` at the master's start time: the [payload]
+    mass if [payload] targets its payload_mass, else the start value of a source block
+    (SOURCE_BLOCKS) wired to it, converted from the block's unit as the co-simulation's
+    graph converts it (mpc_track's step: 0 before 6 s); 0 when nothing feeds it. Anything
+    else that feeds it is refused: its value is known only once the co-simulation runs."""
+    target = f"{arm}.payload_mass"
+    payload = scenario.payload
+    if payload and payload["target"] == target:
+        return float(payload["mass"])
+    link = next((link for link in scenario.connections if link.target == target), None)
+    if link is None:
+        return 0.0
+    source = link.source
+    name, _, output = source.partition(".")
+    spec = next((block for block in scenario.blocks if block.name == name), None)
+    field = f"components.{arm}.start_at"
+    if spec is None or spec.type not in SOURCE_BLOCKS:
+        raise ScenarioError(scenario.path, field, START_HANGING,
+                            f"a payload known at the start: {target} is fed by {source}, not by "
+                            f"[payload] or a source block ({', '.join(SOURCE_BLOCKS)})")
+    from ..units import conversion
+    from .blocks import make_block
+
+    block = make_block(scenario, spec)
+    start, stop = scenario.master["start_time"], scenario.master["stop_time"]
+    block.initialize(start, stop)
+    block.update_outputs(start)
+    if output not in block.outputs:
+        raise ScenarioError(scenario.path, "connections", source,
+                            f"an output of block {name} ({', '.join(block.outputs)})")
+    index = block.outputs.index(output)
+    unit = block.output_units[index]     # none, or a link without checks: SI as the graph passes it
+    try:
+        scale, offset = (1.0, 0.0) if unit is None or not link.check_units else conversion(unit, "kg")
+    except ValueError as error:
+        raise ScenarioError(scenario.path, f"blocks.{name}.unit", unit, f"a mass unit ({error})") from None
+    return scale * float(block.y[index]) + offset
 
 
 def start_values(scenario: Scenario) -> dict:

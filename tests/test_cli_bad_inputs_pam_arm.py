@@ -103,6 +103,8 @@ CASES = [
                            "0,0,0,0,0,0,0,0,700kPa"], "--pressures[8]", "'700kPa'"),
     ("a negative payload", ["arm", "statics", "--pressures", ZEROS, "--payload=-1g"],
      "--payload", "'-1g'"),
+    ("a negative payload after a space", ["arm", "statics", "--pressures", ZEROS, "--payload", "-1g"],
+     "--payload", "'-1g'"),
     # --- arm: one way of giving the input, as the user numbers it
     ("--theta beside --q", ["arm", "pose", "--q", ZEROS, "--theta", "30deg,0,0"],
      "--theta", "'30deg,0,0'"),
@@ -121,6 +123,9 @@ CASES = [
     ("a negative proximal slope",
      ["arm", "inverse", "--theta", "30deg,0,0", "--proximal-slope=-1kPa"],
      "--proximal-slope", "'-1kPa'"),
+    ("a negative proximal slope after a space",
+     ["arm", "inverse", "--theta", "30deg,0,0", "--proximal-slope", "-.5kPa"],
+     "--proximal-slope", "'-.5kPa'"),
 ]
 
 
@@ -195,3 +200,15 @@ def test_the_help_states_the_statics_pressure_limit():
     from pamarm.arm.statics import P_MAX_GAUGE
 
     assert cli.SEED_MAX_PRESSURE_KPA * 1e3 == P_MAX_GAUGE
+
+
+def test_a_negative_value_after_a_space_reaches_the_option():
+    """argparse reads "-12mm" as an option; main joins it to the option before it, so
+    `--q -12mm,0,0` is `--q=-12mm,0,0`, and a lone "-" or an option stays as it is."""
+    from pamarm.cli import join_negative_values
+
+    assert join_negative_values(["arm", "pose", "--q", "-12mm,0,0"]) == ["arm", "pose", "--q=-12mm,0,0"]
+    assert join_negative_values(["--tip", "-.1m,0,0.8m"]) == ["--tip=-.1m,0,0.8m"]
+    for kept in (["--q=-1mm", "-2"], ["--json", "-h"], ["--out", "-"], ["-x", "-1"]):
+        assert join_negative_values(kept) == kept
+    assert main(["arm", "pose", "--q", "-12mm,0,0", "--sections", "1", "--json"]) == 0

@@ -15,6 +15,7 @@ import argparse
 import importlib
 import json
 import os
+import re
 import sys
 
 from .errors import InputError, PamarmError
@@ -106,6 +107,25 @@ def _package_version() -> str:
         return "unknown"
 
 
+NEGATIVE_VALUE = re.compile(r"-\.?[0-9]")
+"""A token that starts like a negative number ("-1g", "-.5mm"): a value, never an option."""
+
+
+def join_negative_values(argv) -> list:
+    """["--payload", "-1g"] -> ["--payload=-1g"]: argparse reads a value that starts with
+    "-" and is no plain number as an option, so "-1g" or "-5mm" would be refused as a
+    missing argument instead of reaching the check that names the field. No option name
+    starts with a digit, so a token "-<digit>..." or "-.<digit>..." is always a value."""
+    joined = []
+    for token in argv:
+        previous = joined[-1] if joined else ""
+        if NEGATIVE_VALUE.match(token) and previous.startswith("--") and "=" not in previous:
+            joined[-1] = f"{previous}={token}"
+        else:
+            joined.append(token)
+    return joined
+
+
 def main(argv=None) -> int:
     """Run one pamarm command and return its exit status.
 
@@ -117,7 +137,7 @@ def main(argv=None) -> int:
     """
     note_progress(None)
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser().parse_args(join_negative_values(sys.argv[1:] if argv is None else argv))
         status = int(args.run(args) or 0)
         sys.stdout.flush()
         return status

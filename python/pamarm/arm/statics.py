@@ -170,9 +170,13 @@ class StaticBalance:
 
 def _step_to_bounds(q, step, lower, upper):
     """Largest t <= 1 keeping q + t step strictly inside [lower, upper] (fraction to boundary)."""
-    moving = step != 0.0
-    room = np.where(step[moving] > 0.0, upper[moving], lower[moving]) - q[moving]
-    return max(float(np.min(0.99 * room / step[moving], initial=1.0)), 0.0)
+    t = 1.0
+    for qi, si, lo, hi in zip(q, step, lower, upper):
+        if si > 0.0:
+            t = min(t, 0.99 * (hi - qi) / si)
+        elif si < 0.0:
+            t = min(t, 0.99 * (lo - qi) / si)
+    return max(t, 0.0)
 
 
 _BALANCES = weakref.WeakKeyDictionary()

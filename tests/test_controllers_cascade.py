@@ -110,6 +110,22 @@ def test_cascade_holds_tip_within_2mm_after_payload_step(arm3):
     assert np.max(error) == pytest.approx(report["payload_peak"], rel=0.5)
 
 
+def test_on_the_curled_pose_a_small_payload_step_follows_the_linear_loop():
+    """The strongly curled pose (the dead band plus 200/100/100 kPa in every section) where a
+    20 g step makes the nonlinear cascade diverge: a 0.2 g step peaks where the linear loop
+    predicts (its peak scales with the mass), so the divergence is the large signal leaving
+    the linear region (the arm sags centimetres per 20 g there), not a wrong linear model."""
+    plant = ActuatedArm(ArmModel(default_arm(3), damping=DAMPING))
+    point = equilibrium(plant, pressures=[DEADBAND + p for p in [200e3, 100e3, 100e3] * 3])
+    design = design_cascade(linearize(plant, point), point, DT)
+    steps, jump, mass = 300, 50, 2e-4
+    run = closed_loop(plant, design.controller(plant), point.x, point.tip,
+                      np.where(np.arange(steps) < jump, 0.0, mass), DT)
+    error = np.linalg.norm(run[["tip_x", "tip_y", "tip_z"]].to_numpy() - point.tip, axis=1)
+    assert np.max(error) == pytest.approx(cascade_report(design, payload_mass=mass)["payload_peak"],
+                                          rel=0.05)
+
+
 def test_bad_inputs_name_the_field(arm3):
     plant, point, linear, design = arm3
     inner = PressureInversion(plant, DT)

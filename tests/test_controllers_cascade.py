@@ -126,6 +126,35 @@ def test_on_the_curled_pose_a_small_payload_step_follows_the_linear_loop():
                                           rel=0.05)
 
 
+def test_the_payload_enters_smoothly_and_its_inertia_halves_a_20g_first_response():
+    """On the curled pose: the payload derivative of the ODE has no kink at zero (one-sided
+    differences on either side equal AD), and the nonlinear acceleration of a payload step m
+    is the linear one times M / (M + m), one effective tip mass M for every m (the payload's
+    own inertia): about half at 20 g, where the linearization's payload column overstates
+    the first response by two."""
+    import casadi as ca
+
+    from pamarm.controllers.linearize import PayloadPlant
+
+    plant = ActuatedArm(ArmModel(default_arm(3), damping=DAMPING))
+    point = equilibrium(plant, pressures=[DEADBAND + p for p in [200e3, 100e3, 100e3] * 3])
+    ode, rows, u = PayloadPlant(plant).ode, plant.layout.qd, np.zeros(plant.n)
+    mass = ca.SX.sym("m")
+    slope = np.array(ca.Function("slope", [mass], [ca.jacobian(ode(point.x, u, mass), mass)])(0.0))
+    slope = slope.ravel()[rows]
+
+    def response(m):
+        return (np.array(ode(point.x, u, m)) - np.array(ode(point.x, u, 0.0))).ravel()[rows]
+
+    h = 1e-6
+    assert np.allclose(response(h) / h, slope, rtol=1e-3)
+    assert np.allclose(-response(-h) / h, slope, rtol=1e-3)
+    ratio = {m: np.linalg.norm(response(m)) / np.linalg.norm(m * slope) for m in (0.002, 0.02)}
+    tip_mass = 0.002 * ratio[0.002] / (1.0 - ratio[0.002])
+    assert ratio[0.02] == pytest.approx(tip_mass / (tip_mass + 0.02), rel=0.01)
+    assert 0.4 < ratio[0.02] < 0.6
+
+
 def test_bad_inputs_name_the_field(arm3):
     plant, point, linear, design = arm3
     inner = PressureInversion(plant, DT)

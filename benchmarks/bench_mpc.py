@@ -11,9 +11,10 @@ every sample of the run; wall clock, and the thread's CPU time, which the other 
 of a loaded machine do not inflate) and the machine's load. With --compare it also runs the
 quasi-static prediction model, qpOASES in place of the box QP and one prediction stage per
 sample, with --horizons other horizons and numbers of set-point moves (the choices the
-defaults were measured against). Goals (issue 15): RMS < 2 mm, median < 10 ms, 99th
+defaults were measured against), with --delay the set points acting one sample late (the
+solve's time at its bound, uncompensated). Goals (issue 15): RMS < 2 mm, median < 10 ms, 99th
 percentile < 20 ms. Prints figures; no limits.
-Run: .venv/bin/python benchmarks/bench_mpc.py [--compare] [--horizons]
+Run: .venv/bin/python benchmarks/bench_mpc.py [--compare] [--horizons] [--delay]
 """
 
 import argparse
@@ -134,8 +135,12 @@ def main():
                         help="also run the quasi-static model, qpOASES and one stage per sample")
     parser.add_argument("--horizons", action="store_true",
                         help="also run other horizons and numbers of set-point moves")
+    parser.add_argument("--delay", action="store_true",
+                        help="also run with the set points acting one sample late (delay = 20 ms)")
     arguments = parser.parse_args()
     show("mpc_track (inertial model, box QP)", run({}))
+    if arguments.delay:
+        show("mpc_track, set points one sample (20 ms) late", run({"blocks.mpc.delay": "20ms"}))
     if arguments.compare:
         try:
             show("mpc_track, quasi-static model", run({"blocks.mpc.model": "quasi_static"}))

@@ -260,6 +260,7 @@ def test_move_blocks_start_short_and_cover_the_horizon():
     ("target", {"centre": [0, 0, 0.84], "radius": "5cm", "period": "4s", "speed": 1},
      "blocks.mpc.target.speed"),
     ("tracking_from", "-1s", "blocks.mpc.tracking_from"),
+    ("delay", "10ms", "blocks.mpc.delay"),
 ])
 def test_bad_mpc_options_are_refused_in_one_line(tmp_path, key, value, expected):
     scenario = load_scenario(SCENARIO).override({f"blocks.mpc.{key}": value})
@@ -379,6 +380,24 @@ def test_mpc_tracks_the_circle_and_recovers_from_a_payload_step(tmp_path):
     assert 0.0 < timing["cpu_median_s"] <= timing["median_s"] * 1.01    # one thread's CPU time
     assert np.all(frame["mpc.p_set[1]"].between(0.0, 621e3))
     assert np.all(frame.filter(like="chamber").filter(like="p_gauge").to_numpy() > -P_ATM)
+
+
+def test_a_one_sample_delay_applies_each_samples_set_points_one_sample_late(tmp_path):
+    """mpc_track with delay = its 20 ms sample: over the first sample the set points are the
+    measured chamber pressures (the floor, where the arm starts hanging), over the second
+    the first sample's solve of the undelayed run (both runs are the same until then)."""
+    short = {"master.stop_time": "0.06s"}
+    frames = {}
+    for delay in ("0s", "20ms"):
+        scenario = load_scenario(SCENARIO).override({**short, "blocks.mpc.delay": delay})
+        frames[delay] = run_scenario(scenario, tmp_path / delay, plots=False,
+                                     echo=lambda text: None)[0][1].frame
+    columns = [f"mpc.p_set[{k}]" for k in range(1, 10)]
+    now, late = (frames[d].set_index("time")[columns] for d in ("0s", "20ms"))
+    first, second = now.index < 0.02 - 1e-9, (now.index >= 0.02 - 1e-9) & (now.index < 0.04 - 1e-9)
+    assert np.allclose(late[first].to_numpy(), 187.8e3, rtol=0.0, atol=1e-6)
+    assert np.allclose(late[second].to_numpy(), now[first].to_numpy()[0], rtol=0.0, atol=1e-9)
+    assert not np.allclose(now[first].to_numpy()[0], 187.8e3, rtol=0.0, atol=100.0)
 
 
 def test_a_planned_path_is_linear_between_nodes_and_held_outside():

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..cosim.element import Element
 from ..errors import InputError
+from ..units import P_ATM
 from .discrete import PressurePid, TipLqr
 
 
@@ -77,11 +78,14 @@ class MpcBlock(Element):
     target the MPC tracks at the sample), error (m, the tip's distance from it at the
     sample) and payload_estimate (kg). The outputs of a sample come from the inputs of its
     first push, with direct feedthrough: the set points act at the sample they were
-    measured at (the real-time-iteration idealization; the solve times are reported, not
-    simulated as a delay). step advances the controller (the shifted warm start).
+    measured at (the real-time-iteration idealization). delay_samples = 1 simulates the
+    solve's time at its bound instead: each sample's set points act one sample later,
+    uncompensated, and the first sample holds the measured chamber pressures. step
+    advances the controller (the shifted warm start).
     """
 
-    def __init__(self, name: str, controller, step_multiple: int, tracking_from: float = 0.0):
+    def __init__(self, name: str, controller, step_multiple: int, tracking_from: float = 0.0,
+                 delay_samples: int = 0):
         layout = controller.plant.setpoint_layout
         n = controller.n
         outputs = [f"p_set[{k}]" for k in range(1, n + 1)] + [f"target[{k}]" for k in (1, 2, 3)] \
@@ -91,13 +95,16 @@ class MpcBlock(Element):
         super().__init__(name, inputs=inputs, outputs=outputs, input_units=layout.units(),
                          output_units=units, feedthrough=[set(range(len(inputs))) for _ in outputs],
                          step_multiple=step_multiple)
+        if delay_samples not in (0, 1):
+            raise InputError(f"{name}.delay_samples", delay_samples, "0 or 1")
         self.controller = controller
         self.tracking_from = tracking_from
-        self._pushed = self._solved = None
+        self.delay_samples = delay_samples
+        self._pushed = self._solved = self._delayed = None
 
     def initialize(self, start_time, stop_time):
         self.controller.reset()
-        self._pushed = self._solved = None
+        self._pushed = self._solved = self._delayed = None
 
     def push_inputs(self, time):
         if self._pushed != time:
@@ -109,7 +116,11 @@ class MpcBlock(Element):
         controller = self.controller
         n = controller.n
         x = np.concatenate([self._measurement, np.zeros(n)])    # spools: not used
-        self.y[:n] = controller.solve(time, x)
+        set_points = controller.solve(time, x)
+        if self.delay_samples:
+            measured = self._measurement[controller.plant.setpoint_layout.p] - P_ATM
+            set_points, self._delayed = (measured if self._delayed is None else self._delayed), set_points
+        self.y[:n] = set_points
         self.y[n:n + 3] = controller.target.position(time)
         self.y[n + 3] = controller.errors[-1]
         self.y[n + 4] = controller.payload
@@ -126,11 +137,13 @@ class MpcBlock(Element):
         self.controller.advance()
 
     def save_state(self):
-        return self.controller.save_state(), self._pushed, self._solved, self.y.copy()
+        delayed = None if self._delayed is None else self._delayed.copy()
+        return self.controller.save_state(), self._pushed, self._solved, delayed, self.y.copy()
 
     def restore_state(self, token):
-        state, self._pushed, self._solved, outputs = token
+        state, self._pushed, self._solved, delayed, outputs = token
         self.controller.restore_state(state)
+        self._delayed = None if delayed is None else delayed.copy()
         self.y[:] = outputs
 
     def report(self) -> dict:

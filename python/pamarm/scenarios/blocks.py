@@ -112,11 +112,25 @@ def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: 
 
     target = _mpc_target(options, field)
     settings, multiple = _mpc_settings(scenario, name, options, time_constant)
+    mpc_delay(options, settings.dt, field)
     default_from = target.period if hasattr(target, "period") else 0.0
     tracking_from = quantity(options.get("tracking_from", default_from), "s", field("tracking_from"))
     if tracking_from < 0:
         raise InputError(field("tracking_from"), options["tracking_from"], "a time >= 0 (s)")
     return settings, target, tracking_from, multiple
+
+
+def mpc_delay(options: dict, dt: float, field) -> int:
+    """The mpc block's computation delay in samples (MpcBlock.delay_samples): 0 (`delay`
+    0, the default: set points act at the sample they were measured at) or 1 (`delay` = its
+    sample time: one sample later, the solve's time at its bound)."""
+    delay = quantity(options.get("delay", 0.0), "s", field("delay"))
+    if delay == 0.0:
+        return 0
+    if abs(delay - dt) <= 1e-9 * dt:
+        return 1
+    raise InputError(field("delay"), options["delay"],
+                     f"0 or the sample time ({dt:g} s): a computation delay of no or one sample")
 
 
 def _mpc_target(options: dict, field):
@@ -203,7 +217,8 @@ def mpc_block(scenario: Scenario, name: str, options: dict):
     """The nonlinear MPC by real-time iterations (pamarm.controllers.mpc.RtiMpc) on the
     scenario's own plant, sampled every sample_time: inputs q[k], qd[k], p[k] (absolute Pa);
     outputs p_set[k] (gauge Pa, for a pressure_loop block of the same time_constant),
-    target[1..3], error (m), payload_estimate (kg)."""
+    target[1..3], error (m), payload_estimate (kg); `delay` = the sample time makes the set
+    points act one sample late (mpc_delay)."""
     from ..controllers.block import MpcBlock
     from ..controllers.mpc import RtiMpc
 
@@ -214,7 +229,8 @@ def mpc_block(scenario: Scenario, name: str, options: dict):
         raise InputError(f"blocks.{name}.plan", options["plan"],
                          "a plan CSV (\"@optimal\" is replaced by the solved plan before the run)")
     controller = RtiMpc(plant, target, settings)
-    return MpcBlock(name, controller, multiple, tracking_from)
+    delay = mpc_delay(options, settings.dt, lambda key: f"blocks.{name}.{key}")
+    return MpcBlock(name, controller, multiple, tracking_from, delay)
 
 
 MODEL_BASED = ("pressure_loop", "tip_cascade", "mpc")

@@ -116,7 +116,10 @@ def show(label: str, figures: dict) -> None:
           f"{timing['cpu_p99_s'] * 1e3:.2f} ms; its QP alone (CPU) median "
           f"{timing['qp_cpu_median_s'] * 1e3:.3f} ms, 99th percentile {timing['qp_cpu_p99_s'] * 1e3:.3f} ms"
           + (f", {timing['qp_iterations_median']:g} iterations in the median (max "
-             f"{timing['qp_iterations_max']})" if "qp_iterations_median" in timing else ""))
+             f"{timing['qp_iterations_max']})" if "qp_iterations_median" in timing else "")
+          + (f"; the delay's one-sample prediction (CPU) median "
+             f"{timing['prediction_cpu_median_s'] * 1e3:.3f} ms, 99th percentile "
+             f"{timing['prediction_cpu_p99_s'] * 1e3:.3f} ms" if "prediction_cpu_median_s" in timing else ""))
     start = figures["start"]
     settled = "never" if start["under_1mm_from"] is None else f"from {start['under_1mm_from']:.2f} s"
     print(f"  start: chambers at {start['pressures'][0] / 1e3:.1f}-{start['pressures'][1] / 1e3:.1f} kPa "
@@ -141,6 +144,8 @@ def main():
     show("mpc_track (inertial model, box QP)", run({}))
     if arguments.delay:
         show("mpc_track, set points one sample (20 ms) late", run({"blocks.mpc.delay": "20ms"}))
+        show("mpc_track, one sample late, compensated (solved from the state predicted a sample ahead)",
+             run({"blocks.mpc.delay": "20ms", "blocks.mpc.compensate_delay": True}))
     if arguments.compare:
         try:
             show("mpc_track, quasi-static model", run({"blocks.mpc.model": "quasi_static"}))

@@ -169,6 +169,51 @@ def test_a_sample_holds_its_set_points_over_its_prediction_stages(plant, pose):
     assert np.all(mpc.block_starts % 2 == 0)
 
 
+def test_the_one_sample_prediction_rests_at_rest_and_converges_to_the_plant(plant):
+    """RtiMpc.predict (the delay compensation's): a static pose with its own pressures held
+    stays put (to 1e-12 m); after a 20 kPa set-point step its pressures are the exact loop's
+    and its backward-Euler stages approach CVODES on the set-point ODE at first order (the
+    error over 20 ms: 4.9 % of the motion with 2 stages, 1.5 % with 8)."""
+    pose = forward_statics(plant.model, PRESSURES, plant.payload)
+    x = np.concatenate([pose.q, np.zeros(plant.n), PRESSURES + P_ATM, np.zeros(plant.n)])
+    layout, stepped = plant.setpoint_layout, PRESSURES + 20e3
+    exact = plant.simulate(x[:layout.size], [stepped + P_ATM], 0.02, controls="setpoint")[-1]
+    moved = np.max(np.abs(exact[layout.q] - pose.q))
+    errors = {}
+    for substeps in (2, 8):
+        settings = MpcSettings(horizon=4, moves=2, substeps=substeps)
+        mpc = RtiMpc(plant, CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0), settings, compiled=False)
+        assert np.allclose(mpc.predict(x, PRESSURES, plant.payload), x, rtol=0.0, atol=1e-12)
+        ahead = mpc.predict(x, stepped, plant.payload)
+        assert np.allclose(ahead[layout.p], exact[layout.p], rtol=1e-12, atol=1e-6)
+        assert np.array_equal(ahead[plant.layout.s], x[plant.layout.s])
+        errors[substeps] = np.max(np.abs(ahead[layout.q] - exact[layout.q])) / moved
+    assert moved > 1e-4 and errors[2] < 0.1
+    assert errors[2] / errors[8] > 2.5
+
+
+def test_the_compensated_delay_predicts_from_the_measurement_at_its_payload(tmp_path):
+    """mpc_track with delay = 20 ms and compensate_delay: the first sample holds the
+    measured pressures, the MPC solves for the second sample from the state predicted
+    under them, and the run holds the circle where the uncompensated delay loses it
+    (measured: 0.03 mm over 0.5-1 s); compensation without a delay is refused."""
+    scenario = load_scenario(SCENARIO).override({
+        "master.stop_time": "1s", "blocks.mpc.delay": "20ms", "blocks.mpc.compensate_delay": True})
+    reports = []
+    frame = run_scenario(scenario, tmp_path / "on", plots=False, echo=lambda text: None,
+                         report=reports.append)[0][1].frame
+    t = frame["time"].to_numpy()
+    tip = frame[[f"arm.tip_position[{k}]" for k in (1, 2, 3)]].to_numpy()
+    error = np.linalg.norm(tip - CircleTarget((0.0, 0.0, 0.84), 0.05, 4.0).positions(t), axis=1)
+    assert np.allclose(frame.loc[t < 0.02 - 1e-9, "mpc.p_set[1]"], 187.8e3, rtol=0.0, atol=1e-6)
+    assert error[(t >= 0.5 - 1e-9)].max() < 0.5e-3
+    timing = reports[0]["blocks"]["mpc"]["solve_time"]
+    assert 0.0 < timing["prediction_cpu_median_s"] <= timing["prediction_cpu_p99_s"]
+    with pytest.raises(PamarmError, match="blocks.mpc.compensate_delay"):
+        run_scenario(load_scenario(SCENARIO).override({"blocks.mpc.compensate_delay": True}),
+                     tmp_path / "off", plots=False, echo=lambda text: None)
+
+
 def test_the_set_point_floor_is_the_top_of_each_pams_dead_band(plant, pose):
     """pressure_min None (the default): each PAM's pressure_floor, the top of its dead band's
     smooth corner, P_DB + DEADBAND_WIDTH (186.8 + 1 kPa for the preset, pamarm.pam.studies.

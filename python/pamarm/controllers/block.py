@@ -8,6 +8,8 @@ output may be re-evaluated any number of times per step, and saves and restores 
 controller state for iterated coupling.
 """
 
+from time import thread_time
+
 import numpy as np
 
 from ..cosim.element import Element
@@ -79,13 +81,16 @@ class MpcBlock(Element):
     sample) and payload_estimate (kg). The outputs of a sample come from the inputs of its
     first push, with direct feedthrough: the set points act at the sample they were
     measured at (the real-time-iteration idealization). delay_samples = 1 simulates the
-    solve's time at its bound instead: each sample's set points act one sample later,
-    uncompensated, and the first sample holds the measured chamber pressures. step
-    advances the controller (the shifted warm start).
+    solve's time at its bound instead: each sample's set points act one sample later, and
+    the first sample holds the measured chamber pressures. compensate (with the delay)
+    solves each sample from the state predicted one sample ahead under the set points
+    already sent (RtiMpc.predict, at the payload estimated from the measurement), for the
+    time those set points will act at; the reported error is then the predicted state's. step advances the
+    controller (the shifted warm start).
     """
 
     def __init__(self, name: str, controller, step_multiple: int, tracking_from: float = 0.0,
-                 delay_samples: int = 0):
+                 delay_samples: int = 0, compensate: bool = False):
         layout = controller.plant.setpoint_layout
         n = controller.n
         outputs = [f"p_set[{k}]" for k in range(1, n + 1)] + [f"target[{k}]" for k in (1, 2, 3)] \
@@ -97,14 +102,19 @@ class MpcBlock(Element):
                          step_multiple=step_multiple)
         if delay_samples not in (0, 1):
             raise InputError(f"{name}.delay_samples", delay_samples, "0 or 1")
+        if compensate and not delay_samples:
+            raise InputError(f"{name}.compensate", compensate, "a delay to compensate (delay_samples = 1)")
         self.controller = controller
         self.tracking_from = tracking_from
         self.delay_samples = delay_samples
+        self.compensate = bool(compensate)
+        self._prediction_times = []             # thread CPU time (s) of each prediction
         self._pushed = self._solved = self._delayed = None
 
     def initialize(self, start_time, stop_time):
         self.controller.reset()
         self._pushed = self._solved = self._delayed = None
+        self._prediction_times = []
 
     def push_inputs(self, time):
         if self._pushed != time:
@@ -116,10 +126,20 @@ class MpcBlock(Element):
         controller = self.controller
         n = controller.n
         x = np.concatenate([self._measurement, np.zeros(n)])    # spools: not used
-        set_points = controller.solve(time, x)
         if self.delay_samples:
-            measured = self._measurement[controller.plant.setpoint_layout.p] - P_ATM
-            set_points, self._delayed = (measured if self._delayed is None else self._delayed), set_points
+            layout = controller.plant.setpoint_layout
+            measured = x[layout.p] - P_ATM
+            sent = measured if self._delayed is None else self._delayed
+            solve_at, payload = time, None
+            if self.compensate:                 # the payload from the measurement, then ahead
+                started = thread_time()
+                payload = controller.estimate_payload(x[layout.q], x[layout.qd], measured)
+                x, solve_at = controller.predict(x, sent, payload), time + controller.settings.dt
+                self._prediction_times.append(thread_time() - started)
+            self._delayed = controller.solve(solve_at, x, payload)
+            set_points = sent
+        else:
+            set_points = controller.solve(time, x)
         self.y[:n] = set_points
         self.y[n:n + 3] = controller.target.position(time)
         self.y[n + 3] = controller.errors[-1]
@@ -138,14 +158,22 @@ class MpcBlock(Element):
 
     def save_state(self):
         delayed = None if self._delayed is None else self._delayed.copy()
-        return self.controller.save_state(), self._pushed, self._solved, delayed, self.y.copy()
+        return (self.controller.save_state(), self._pushed, self._solved, delayed,
+                len(self._prediction_times), self.y.copy())
 
     def restore_state(self, token):
-        state, self._pushed, self._solved, delayed, outputs = token
+        state, self._pushed, self._solved, delayed, predictions, outputs = token
         self.controller.restore_state(state)
         self._delayed = None if delayed is None else delayed.copy()
+        del self._prediction_times[predictions:]
         self.y[:] = outputs
 
     def report(self) -> dict:
-        """RtiMpc.report from tracking_from (s) on."""
-        return self.controller.report(self.tracking_from)
+        """RtiMpc.report from tracking_from (s) on; with compensation also the thread CPU
+        time of the one-sample predictions (median, 99th percentile: on top of the solve)."""
+        report = self.controller.report(self.tracking_from)
+        if self._prediction_times:
+            report["solve_time"].update(
+                prediction_cpu_median_s=float(np.median(self._prediction_times)),
+                prediction_cpu_p99_s=float(np.percentile(self._prediction_times, 99)))
+        return report

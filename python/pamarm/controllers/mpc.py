@@ -158,6 +158,13 @@ def move_blocks(horizon: int, moves: int) -> list:
     return starts
 
 
+PREDICTION_ITERATIONS = 20
+"""Newton iterations of one stage of RtiMpc.predict at most."""
+
+PREDICTION_TOLERANCE = 1e-12
+"""m: the Newton step of RtiMpc.predict below which a stage counts as solved."""
+
+
 class Prediction:
     """The prediction model's stage Functions, mapped over the horizon, compiled to C and
     called on numpy buffers (pamarm.native.NativeFunction; compiled=False: CasADi's
@@ -173,7 +180,8 @@ class Prediction:
         self.compiled = compiled
 
     @cached_property
-    def functions(self):
+    def _stage(self) -> ca.Function:
+        """One stage: (q+, q, v, P+, m) -> the outputs listed in the class docstring."""
         model, n, dt = self.plant.model, self.n, self.settings.step
         q_next, q, v, P = (ca.SX.sym(name, n) for name in ("q_next", "q", "v", "P"))
         m = ca.SX.sym("m")
@@ -185,18 +193,29 @@ class Prediction:
         tip = model.tip_position(q_next)
         outputs = [R, ca.jacobian(R, q_next), ca.jacobian(R, q), ca.jacobian(R, v),
                    ca.diag(ca.jacobian(R, P)), tip, ca.jacobian(tip, q_next)]
-        stage = ca.Function(f"mpc_stage_{self.settings.model}", [q_next, q, v, P, m],
-                            [ca.densify(o) for o in outputs], {"cse": True})
-        horizon = stage.map(self.settings.stages)
-        a = ca.SX.sym("a", n)
-        r = model.residual(ca.vertcat(q, v), ca.vertcat(P, m), a)
+        return ca.Function(f"mpc_stage_{self.settings.model}", [q_next, q, v, P, m],
+                           [ca.densify(o) for o in outputs], {"cse": True})
+
+    def _callable(self, function: ca.Function):
+        if self.compiled:
+            return NativeFunction(function, "controllers")
+        return lambda *args: [np.asarray(out) for out in function(*args)]
+
+    @cached_property
+    def functions(self):
+        n = self.n
+        q, v, P, a = (ca.SX.sym(name, n) for name in ("q", "v", "P", "a"))
+        m = ca.SX.sym("m")
+        r = self.plant.model.residual(ca.vertcat(q, v), ca.vertcat(P, m), a)
         r0 = ca.substitute(r, m, 0.0)
         estimate = ca.Function("mpc_payload_residual", [q, v, a, P], [ca.densify(r0), ca.densify(
             ca.substitute(ca.jacobian(r, m), m, 0.0))], {"cse": True})
-        functions = [horizon, estimate]
-        if self.compiled:
-            return [NativeFunction(f, "controllers") for f in functions]
-        return [lambda *args, f=f: [np.asarray(out) for out in f(*args)] for f in functions]
+        return [self._callable(self._stage.map(self.settings.stages)), self._callable(estimate)]
+
+    @cached_property
+    def single_stage(self):
+        """The stage Function for one stage (the one-sample prediction of RtiMpc.predict)."""
+        return self._callable(self._stage)
 
     def stages(self, q_next, q, v, P, m):
         """Stage values over the horizon; arguments (n, N) arrays (P gauge Pa), m in kg.
@@ -300,22 +319,24 @@ class RtiMpc:
         self.payload += blend * (raw - self.payload)
         return self.payload
 
-    def solve(self, time: float, x) -> np.ndarray:
-        """One sample: estimate the payload, take one SQP step (initial_iterations at the
-        first sample), keep the solution; returns the set points to apply now (gauge Pa)."""
+    def solve(self, time: float, x, payload: float | None = None) -> np.ndarray:
+        """One sample: estimate the payload from x (or take `payload`, kg, estimated
+        elsewhere), take one SQP step (initial_iterations at the first sample), keep the
+        solution; returns the set points to apply now (gauge Pa)."""
         started, cpu = clock.perf_counter(), clock.thread_time()
         with _blas().limit(limits=1, user_api="blas"):
-            command = self._solve(time, x)
+            command = self._solve(time, x, payload)
         self.solve_times.append(clock.perf_counter() - started)
         self.cpu_times.append(clock.thread_time() - cpu)
         return command
 
-    def _solve(self, time: float, x) -> np.ndarray:
+    def _solve(self, time: float, x, payload) -> np.ndarray:
         s, N = self.settings, self.settings.stages
         x = _vector("measurement", x, self.layout.size)
         q0, v0 = x[self.layout.q], x[self.layout.qd]
         P0 = x[self.layout.p] - P_ATM
-        payload = self.estimate_payload(q0, v0, P0)
+        if payload is None:
+            payload = self.estimate_payload(q0, v0, P0)
         references = self.target.positions(time + s.step * np.arange(1, N + 1))
         first = self.u is None
         if first:
@@ -328,6 +349,32 @@ class RtiMpc:
         self.times.append(time)
         self.errors.append(float(np.linalg.norm(tip - self.target.position(time))))
         return self.u[0].copy()
+
+    def predict(self, x, set_points, payload: float) -> np.ndarray:
+        """The state (as x: q, qd, p absolute, spools kept) one sample after x with the set
+        points (gauge Pa) held, by the prediction model itself: the exact pressure loop and
+        `substeps` stages, each solved for q+ by Newton on its residual. What MpcBlock's
+        delay compensation solves from."""
+        s, layout = self.settings, self.layout
+        x = _vector("measurement", x, self.layout.size)
+        q, v, P = x[layout.q], x[layout.qd], x[layout.p] - P_ATM
+        set_points = _vector("set_points", set_points, self.n)
+        for _ in range(s.substeps):
+            P = self.decay * P + (1.0 - self.decay) * set_points
+            q_next = q + s.step * v
+            for _ in range(PREDICTION_ITERATIONS):
+                R, R_next = self.prediction.single_stage(q_next, q, v, P, payload)[:2]
+                step = np.linalg.solve(R_next, R.ravel())
+                q_next = q_next - step
+                if np.max(np.abs(step)) <= PREDICTION_TOLERANCE:
+                    break
+            else:
+                raise PamarmError(f"mpc: the one-sample prediction did not converge "
+                                  f"(last Newton step {np.max(np.abs(step)):.3g} m)")
+            q, v = q_next, (q_next - q) / s.step
+        ahead = x.copy()
+        ahead[layout.q], ahead[layout.qd], ahead[layout.p] = q, v, P + P_ATM
+        return ahead
 
     def _pressures(self, P0, u):
         """P_1..P_N (N, n) from P_0 and the held set points, exactly."""

@@ -123,9 +123,15 @@ def mpc_parameters(scenario: Scenario, name: str, options: dict, time_constant: 
 def mpc_delay(options: dict, dt: float, field) -> int:
     """The mpc block's computation delay in samples (MpcBlock.delay_samples): 0 (`delay`
     0, the default: set points act at the sample they were measured at) or 1 (`delay` = its
-    sample time: one sample later, the solve's time at its bound)."""
+    sample time: one sample later, the solve's time at its bound); `compensate_delay` (a
+    bool, only with a delay) is checked here too."""
     delay = quantity(options.get("delay", 0.0), "s", field("delay"))
+    compensate = options.get("compensate_delay", False)
+    if not isinstance(compensate, bool):
+        raise InputError(field("compensate_delay"), compensate, "true or false")
     if delay == 0.0:
+        if compensate:
+            raise InputError(field("compensate_delay"), compensate, "a delay to compensate (delay = the sample time)")
         return 0
     if abs(delay - dt) <= 1e-9 * dt:
         return 1
@@ -230,7 +236,8 @@ def mpc_block(scenario: Scenario, name: str, options: dict):
                          "a plan CSV (\"@optimal\" is replaced by the solved plan before the run)")
     controller = RtiMpc(plant, target, settings)
     delay = mpc_delay(options, settings.dt, lambda key: f"blocks.{name}.{key}")
-    return MpcBlock(name, controller, multiple, tracking_from, delay)
+    return MpcBlock(name, controller, multiple, tracking_from, delay,
+                    bool(options.get("compensate_delay", False)))
 
 
 MODEL_BASED = ("pressure_loop", "tip_cascade", "mpc")

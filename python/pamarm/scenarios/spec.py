@@ -367,7 +367,8 @@ _BLOCK_KEYS = {
     "tip_cascade": {"arm", "supply", "plan"},
     "mpc": {"arm", "supply", "target", "plan", "sample_time", "horizon", "moves", "time_constant", "model",
             "tip_scale", "pressure_scale", "rate_scale", "pressure_min", "pressure_max", "step_limit",
-            "estimate_time", "qp_solver", "initial_iterations", "substeps", "tracking_from", "delay"},
+            "estimate_time", "qp_solver", "initial_iterations", "substeps", "tracking_from", "delay",
+            "compensate_delay"},
     "state_feedback": {"gain", "lqr", "states", "commands", "x_ref", "u_ref", "state_units", "command_units"},
     "sum": {"inputs", "weights", "unit", "output"},
 }

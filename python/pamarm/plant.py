@@ -216,20 +216,10 @@ class ActuatedArm:
         """xdot = f(x, u) of the set-point variant: x = [q; qd; p], u = pressure set points
         (absolute Pa), dp/dt = (u - p) / tau; explicit in the accelerations."""
         q, qd, p, _, u, _ = self._symbols
-        xdot = self.payload_setpoint_ode(ca.vertcat(q, qd, p), u, self.payload)
+        arm = self.model.ode(ca.vertcat(q, qd), ca.vertcat(p - P_ATM, self.payload))
+        xdot = ca.vertcat(arm, (u - p) / self.pressure_time_constant)
         return ca.Function("setpoint_ode", [ca.vertcat(q, qd, p), u], [xdot], ["x", "u"],
                            ["xdot"], {"cse": True})
-
-    @cached_property
-    def payload_setpoint_ode(self) -> ca.Function:
-        """setpoint_ode with the payload mass (kg) as a third input, for predictions at an
-        estimated payload (pamarm.controllers.block.MpcBlock)."""
-        q, qd, p, _, u, _ = self._symbols
-        mass = ca.SX.sym("payload")
-        arm = self.model.ode(ca.vertcat(q, qd), ca.vertcat(p - P_ATM, mass))
-        xdot = ca.vertcat(arm, (u - p) / self.pressure_time_constant)
-        return ca.Function("payload_setpoint_ode", [ca.vertcat(q, qd, p), u, mass], [xdot],
-                           ["x", "u", "payload"], ["xdot"], {"cse": True})
 
     def hanging_state(self, payload: float | None = None) -> np.ndarray:
         """x at the hanging equilibrium at rest, valves closed, every chamber at its

@@ -85,8 +85,8 @@ class MpcBlock(Element):
     the first sample holds the measured chamber pressures. compensate (with the delay)
     solves each sample from the state predicted one sample ahead under the set points
     already sent (RtiMpc.predict, at the payload estimated from the measurement), for the
-    time those set points will act at; the reported error is then the predicted state's. step advances the
-    controller (the shifted warm start).
+    time those set points will act at; the reported error is then the predicted state's.
+    step advances the controller (the shifted warm start).
     """
 
     def __init__(self, name: str, controller, step_multiple: int, tracking_from: float = 0.0,

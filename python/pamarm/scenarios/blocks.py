@@ -131,7 +131,8 @@ def mpc_delay(options: dict, dt: float, field) -> int:
         raise InputError(field("compensate_delay"), compensate, "true or false")
     if delay == 0.0:
         if compensate:
-            raise InputError(field("compensate_delay"), compensate, "a delay to compensate (delay = the sample time)")
+            raise InputError(field("compensate_delay"), compensate,
+                             "a delay to compensate (delay = the sample time)")
         return 0
     if abs(delay - dt) <= 1e-9 * dt:
         return 1
@@ -224,7 +225,7 @@ def mpc_block(scenario: Scenario, name: str, options: dict):
     scenario's own plant, sampled every sample_time: inputs q[k], qd[k], p[k] (absolute Pa);
     outputs p_set[k] (gauge Pa, for a pressure_loop block of the same time_constant),
     target[1..3], error (m), payload_estimate (kg); `delay` = the sample time makes the set
-    points act one sample late (mpc_delay)."""
+    points act one sample late, `compensate_delay` solves from a sample ahead (mpc_delay)."""
     from ..controllers.block import MpcBlock
     from ..controllers.mpc import RtiMpc
 
